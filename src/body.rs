@@ -1,0 +1,258 @@
+//! The contract between the agent and whatever it inhabits.
+//!
+//! The agent never sees the simulator's or the robot's own types: it perceives a list of
+//! [`Observation`]s and sends [`ActionCall`]s through the [`Body`] trait. The rules world
+//! (`crate::world`) and the YARP hardware bodies (`crate::hardware`) both implement it, so the
+//! same agent plays in either without a change (the paper, sections 2 and 2.8.1).
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+/// One property value as a sensor reports it.
+///
+/// Positions are reported as separate integer properties (`x`, `y`) so that similarity
+/// (eq. 1) can match them one by one, as the paper's Table 1 does ("at x = 2, y = 2").
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Value {
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Sym(String),
+}
+
+impl Value {
+    /// The value as a number, for numeric comparison; symbols and booleans have none.
+    pub fn as_f64(&self) -> Option<f64> {
+        match self {
+            Value::Int(i) => Some(*i as f64),
+            Value::Float(f) => Some(*f),
+            _ => None,
+        }
+    }
+}
+
+// Floats compare by total order so that values can be hashed and sorted in indexes.
+impl PartialEq for Value {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Value {}
+impl PartialOrd for Value {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Value {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        use Value::*;
+        fn rank(v: &Value) -> u8 {
+            match v {
+                Bool(_) => 0,
+                Int(_) => 1,
+                Float(_) => 2,
+                Sym(_) => 3,
+            }
+        }
+        match (self, other) {
+            (Bool(a), Bool(b)) => a.cmp(b),
+            (Int(a), Int(b)) => a.cmp(b),
+            (Float(a), Float(b)) => a.total_cmp(b),
+            (Sym(a), Sym(b)) => a.cmp(b),
+            _ => rank(self).cmp(&rank(other)),
+        }
+    }
+}
+impl std::hash::Hash for Value {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        match self {
+            Value::Bool(b) => (0u8, b).hash(state),
+            Value::Int(i) => (1u8, i).hash(state),
+            Value::Float(f) => (2u8, f.to_bits()).hash(state),
+            Value::Sym(s) => (3u8, s).hash(state),
+        }
+    }
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Bool(b) => write!(f, "{b}"),
+            Value::Int(i) => write!(f, "{i}"),
+            Value::Float(x) => write!(f, "{x}"),
+            Value::Sym(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+/// One perception: what one sensor reports about one thing, as property → value.
+///
+/// The world state (WS) of the paper is the list of observations perceived at one moment.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Observation {
+    /// The sensor that produced it, as declared (`visual`, `touch`, `proprioception`, ...).
+    pub sensor: String,
+    /// True when it reports the agent's own body (proprioception) rather than an object in the
+    /// scene: object excitation (eqs. 6 and 8) counts only the others.
+    #[serde(default)]
+    pub body: bool,
+    /// The properties, in a stable order so that identical perceptions compare equal.
+    pub props: BTreeMap<String, Value>,
+}
+
+impl Observation {
+    pub fn get(&self, prop: &str) -> Option<&Value> {
+        self.props.get(prop)
+    }
+}
+
+impl fmt::Display for Observation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.sensor)?;
+        let mut first = true;
+        f.write_str(" {")?;
+        for (k, v) in &self.props {
+            if !first {
+                f.write_str(",")?;
+            }
+            first = false;
+            write!(f, " {k}: {v}")?;
+        }
+        f.write_str(" }")
+    }
+}
+
+/// An action with concrete arguments, e.g. `reach 2 3`.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct ActionCall {
+    pub name: String,
+    #[serde(default)]
+    pub args: Vec<Value>,
+}
+
+impl ActionCall {
+    pub fn new(name: impl Into<String>, args: Vec<Value>) -> Self {
+        ActionCall {
+            name: name.into(),
+            args,
+        }
+    }
+}
+
+impl fmt::Display for ActionCall {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name)?;
+        for a in &self.args {
+            write!(f, " {a}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The type and range of one action parameter, so that calls can be checked before they are
+/// sent to a body.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ParamKind {
+    Int { min: i64, max: i64 },
+    Float { min: f64, max: f64 },
+    Sym { choices: Vec<String> },
+    Bool,
+}
+
+/// One named parameter of an action (`x` of `reach x y`).
+///
+/// A parameter whose name is also an observed property (`x`, `y`) tells the agent which object
+/// an action is aimed at: the one observed with those values (see `docs/model.md`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ParamSpec {
+    pub name: String,
+    pub kind: ParamKind,
+}
+
+/// What a body can do: an action name and its parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActionSpec {
+    pub name: String,
+    pub params: Vec<ParamSpec>,
+}
+
+/// The known range of a numeric property, for graded similarity (eq. 1, footnote 2) and the
+/// numeric tolerance of the agent block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PropRange {
+    pub sensor: String,
+    pub prop: String,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// Everything the agent may know about its body before it perceives anything.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BodySpec {
+    pub actions: Vec<ActionSpec>,
+    pub ranges: Vec<PropRange>,
+}
+
+impl BodySpec {
+    pub fn action(&self, name: &str) -> Option<&ActionSpec> {
+        self.actions.iter().find(|a| a.name == name)
+    }
+
+    pub fn range(&self, sensor: &str, prop: &str) -> Option<(f64, f64)> {
+        self.ranges
+            .iter()
+            .find(|r| r.sensor == sensor && r.prop == prop)
+            .map(|r| (r.min, r.max))
+    }
+}
+
+/// How a body answered an action it was sent.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Performed {
+    /// The body carried the action out (its effects are then perceived).
+    Done,
+    /// The body could not carry it out (a robot's `Failed`/`[nack]`); the agent still perceives
+    /// the world afterwards and learns from what it sees.
+    Refused(String),
+}
+
+/// A failure of the body itself (a lost connection, a reply that makes no sense): the agent
+/// stops, and the caller saves its memory.
+#[derive(Clone, Debug, thiserror::Error, miette::Diagnostic)]
+#[error("{message}")]
+#[diagnostic(code(dps::body))]
+pub struct BodyError {
+    pub message: String,
+    #[help]
+    pub help: Option<String>,
+}
+
+impl BodyError {
+    pub fn new(message: impl Into<String>) -> Self {
+        BodyError {
+            message: message.into(),
+            help: None,
+        }
+    }
+
+    pub fn with_help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+}
+
+/// The body an agent plays with: the simulator or a robot.
+///
+/// Kept small on purpose (typst's `World` trait is the model): everything the agent does to and
+/// learns from the world passes through these three calls.
+pub trait Body {
+    /// The actions and property ranges this body has.
+    fn spec(&self) -> &BodySpec;
+    /// The current world state as the sensors report it.
+    fn perceive(&mut self) -> Result<Vec<Observation>, BodyError>;
+    /// Carry out one action.
+    fn act(&mut self, call: &ActionCall) -> Result<Performed, BodyError>;
+}

@@ -1,0 +1,249 @@
+//! The `dps` command line: argument parsing, dispatch, and how failures are reported.
+//!
+//! Exit codes: 0 success, 1 diagnostics (the user's input or the body failed), 2 usage errors.
+//! A panic is caught and reported as an internal error with exit 1, never 101.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+pub mod check;
+pub mod graph;
+pub mod run;
+pub mod serve;
+pub mod simulate;
+pub mod sweep;
+
+/// Dev-PSchema: a schema-based play generator for artificial agents.
+#[derive(Debug, Parser)]
+#[command(name = "dps", version, about, propagate_version = true)]
+pub struct Cli {
+    /// How diagnostics are printed.
+    #[arg(long, global = true, value_enum, default_value_t = ErrorFormat::Human)]
+    pub error_format: ErrorFormat,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// `human`: rendered with source snippets; `plain`: the same without colour; `json`: one JSON
+/// object per diagnostic, for editors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ErrorFormat {
+    Human,
+    Plain,
+    Json,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Parse and check scenario files; print every problem found.
+    Check(CheckArgs),
+    /// Run actions on a scenario's world by hand, with no agent, printing what happens.
+    Simulate(SimulateArgs),
+    /// Run a scenario's experiment stages with the agent.
+    Run(RunArgs),
+    /// Run a scenario once per point of a weight sweep.
+    Sweep(SweepArgs),
+    /// Print the learned schema graph (DOT or JSON).
+    Graph(GraphArgs),
+    /// Serve a scenario's simulated world as a YARP robot.
+    Serve(ServeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The `.dps` files to check.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    pub file: PathBuf,
+    /// An action to run, e.g. `--do "reach 2 2"`; repeat for a sequence.
+    #[arg(long = "do", value_name = "ACTION")]
+    pub actions: Vec<String>,
+}
+
+/// Options shared by every command that runs the agent.
+#[derive(Debug, Args, Clone)]
+pub struct AgentArgs {
+    /// Seed for everything random (sensor noise); same seed, same trace.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Override weights, e.g. `similarity=0.6,object=0.5` (partners follow to keep sums at 1).
+    #[arg(long, value_name = "NAME=VALUE,...")]
+    pub weights: Option<String>,
+    /// Excitation model: `paper` (eqs. 1–8) or `authors` (the authors' code).
+    #[arg(long, value_name = "NAME")]
+    pub excitation: Option<String>,
+    /// Start from a memory saved by `--memory-out`.
+    #[arg(long, value_name = "FILE")]
+    pub memory_in: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub agent: AgentArgs,
+    /// Write one JSON record per execution and per stage end.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+    /// Save the learned memory as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub memory_out: Option<PathBuf>,
+    /// Plot every schema's and chain's excitation at each execution as SVG.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Run on the robot of this `hardware` profile instead of the simulator.
+    #[arg(long, value_name = "NAME")]
+    pub hardware: Option<String>,
+    /// With `--hardware`: print the Bottles that would be sent, without a robot.
+    #[arg(long, requires = "hardware")]
+    pub dry_run: bool,
+    /// Print only the summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    pub file: PathBuf,
+    /// A weight range, e.g. `similarity=0.5:0.9:0.1`; repeat to sweep a grid.
+    #[arg(long, value_name = "NAME=START:STOP:STEP", required = true)]
+    pub vary: Vec<String>,
+    /// One JSON line per point instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Include every candidate's scores in the JSON step records.
+    #[arg(long)]
+    pub candidates: bool,
+    /// Plot the excitations of the choices across the sweep as SVG.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub agent: AgentArgs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GraphFormat {
+    Dot,
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct GraphArgs {
+    pub file: PathBuf,
+    #[arg(long, value_enum, default_value_t = GraphFormat::Dot)]
+    pub format: GraphFormat,
+    #[command(flatten)]
+    pub agent: AgentArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    pub file: PathBuf,
+    /// Port-name prefix to serve under, e.g. `/sandbox`.
+    #[arg(long, value_name = "PREFIX")]
+    pub yarp: String,
+    /// The hardware profile whose protocol to speak (default: the scenario's first).
+    #[arg(long, value_name = "NAME")]
+    pub hardware: Option<String>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Why a command did not succeed.
+pub enum Failure {
+    /// Problems in what the user wrote or what a body did: exit 1.
+    Diagnostics(Vec<miette::Report>),
+    /// The command line itself is wrong: exit 2.
+    Usage(String),
+}
+
+impl<E: miette::Diagnostic + Send + Sync + 'static> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure::Diagnostics(vec![miette::Report::new(e)])
+    }
+}
+
+pub type CmdResult = Result<(), Failure>;
+
+/// Entry point of the binary; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let format = cli.error_format;
+    std::panic::set_hook(Box::new(|_| {}));
+    let outcome = std::panic::catch_unwind(|| dispatch(cli));
+    match outcome {
+        Ok(Ok(())) => 0,
+        Ok(Err(Failure::Usage(msg))) => {
+            eprintln!("error: {msg}");
+            2
+        }
+        Ok(Err(Failure::Diagnostics(reports))) => {
+            report(&reports, format);
+            1
+        }
+        Err(panic) => {
+            let msg = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
+            eprintln!("error[dps::internal]: internal error: {msg}\n  help: this is a bug in dps; please report it with the input that caused it");
+            1
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> CmdResult {
+    match cli.command {
+        Command::Check(a) => check::run(&a, cli.error_format),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Run(a) => run::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
+        Command::Graph(a) => graph::run(&a),
+        Command::Serve(a) => serve::run(&a),
+    }
+}
+
+/// Print diagnostics to stderr in the chosen format.
+pub fn report(reports: &[miette::Report], format: ErrorFormat) {
+    use std::io::IsTerminal;
+    for r in reports {
+        let text = render(r.as_ref(), format, std::io::stderr().is_terminal(), 100);
+        eprint!("{text}");
+    }
+}
+
+/// Render one diagnostic to text; shared by the CLI and the golden tests.
+pub fn render(diag: &dyn miette::Diagnostic, format: ErrorFormat, colour: bool, width: usize) -> String {
+    use miette::{GraphicalReportHandler, GraphicalTheme, JSONReportHandler};
+    let mut out = String::new();
+    match format {
+        ErrorFormat::Json => {
+            let _ = JSONReportHandler::new().render_report(&mut out, diag);
+            out.push('\n');
+        }
+        ErrorFormat::Human | ErrorFormat::Plain => {
+            let theme = if colour && format == ErrorFormat::Human {
+                GraphicalTheme::unicode()
+            } else {
+                GraphicalTheme::unicode_nocolor()
+            };
+            let _ = GraphicalReportHandler::new_themed(theme)
+                .with_width(width)
+                .render_report(&mut out, diag);
+        }
+    }
+    out
+}

@@ -1,0 +1,1 @@
+//! Runs a scenario's experiment stages: agent + body + stage control, producing trace records.

@@ -1,0 +1,1 @@
+//! Hardware bodies: a scenario's `hardware` block carried out over YARP.

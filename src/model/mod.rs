@@ -1,0 +1,1 @@
+//! The checked model: imports resolved, names resolved, types and ranges checked.

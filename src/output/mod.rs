@@ -1,0 +1,1 @@
+//! What a user reads of a run: traces, schema graphs (DOT/JSON), plots (SVG).

@@ -1,0 +1,1 @@
+//! Syntax: `.dps` source text → AST with spans (pest, `grammar/dps.pest`).

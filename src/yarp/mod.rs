@@ -1,0 +1,1 @@
+//! A YARP client (text carrier): name server, RPC ports, Bottles.
