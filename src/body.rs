@@ -219,15 +219,20 @@ pub enum Performed {
     Refused(String),
 }
 
-/// A failure of the body itself (a lost connection, a reply that makes no sense): the agent
-/// stops, and the caller saves its memory.
-#[derive(Clone, Debug, thiserror::Error, miette::Diagnostic)]
+/// A failure of the body itself (a lost connection, a reply that makes no sense, two rules
+/// that disagree): the agent stops, and the caller saves its memory.
+///
+/// A body with a richer diagnostic (a span in the scenario, say) puts it in `source`, so the
+/// user sees it whole.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
 #[error("{message}")]
 #[diagnostic(code(dps::body))]
 pub struct BodyError {
     pub message: String,
     #[help]
     pub help: Option<String>,
+    #[diagnostic_source]
+    pub source: Option<Box<dyn miette::Diagnostic + Send + Sync + 'static>>,
 }
 
 impl BodyError {
@@ -235,12 +240,25 @@ impl BodyError {
         BodyError {
             message: message.into(),
             help: None,
+            source: None,
         }
     }
 
     pub fn with_help(mut self, help: impl Into<String>) -> Self {
         self.help = Some(help.into());
         self
+    }
+
+    /// Wrap a diagnostic that says more (with spans) than a message can.
+    pub fn from_diagnostic(
+        message: impl Into<String>,
+        diag: impl miette::Diagnostic + Send + Sync + 'static,
+    ) -> Self {
+        BodyError {
+            message: message.into(),
+            help: None,
+            source: Some(Box::new(diag)),
+        }
     }
 }
 
