@@ -224,15 +224,26 @@ pub enum Performed {
 ///
 /// A body with a richer diagnostic (a span in the scenario, say) puts it in `source`, so the
 /// user sees it whole.
-#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+#[derive(Debug, thiserror::Error)]
 #[error("{message}")]
-#[diagnostic(code(dps::body))]
 pub struct BodyError {
     pub message: String,
-    #[help]
     pub help: Option<String>,
-    #[diagnostic_source]
     pub source: Option<Box<dyn miette::Diagnostic + Send + Sync + 'static>>,
+}
+
+impl miette::Diagnostic for BodyError {
+    fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        Some(Box::new("dps::body"))
+    }
+    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        self.help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+    }
+    fn diagnostic_source(&self) -> Option<&dyn miette::Diagnostic> {
+        self.source.as_deref().map(|d| d as &dyn miette::Diagnostic)
+    }
 }
 
 impl BodyError {

@@ -199,7 +199,9 @@ pub fn main() -> i32 {
                 .cloned()
                 .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown panic".into());
-            eprintln!("error[dps::internal]: internal error: {msg}\n  help: this is a bug in dps; please report it with the input that caused it");
+            eprintln!(
+                "error[dps::internal]: internal error: {msg}\n  help: this is a bug in dps; please report it with the input that caused it"
+            );
             1
         }
     }
@@ -226,7 +228,12 @@ pub fn report(reports: &[miette::Report], format: ErrorFormat) {
 }
 
 /// Render one diagnostic to text; shared by the CLI and the golden tests.
-pub fn render(diag: &dyn miette::Diagnostic, format: ErrorFormat, colour: bool, width: usize) -> String {
+pub fn render(
+    diag: &dyn miette::Diagnostic,
+    format: ErrorFormat,
+    colour: bool,
+    width: usize,
+) -> String {
     use miette::{GraphicalReportHandler, GraphicalTheme, JSONReportHandler};
     let mut out = String::new();
     match format {
