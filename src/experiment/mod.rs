@@ -1,1 +1,4 @@
 //! Runs a scenario's experiment stages: agent + body + stage control, producing trace records.
+
+/// Trace records (JSON lines).
+pub mod trace;
