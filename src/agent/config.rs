@@ -100,6 +100,9 @@ pub struct AgentConfig {
     pub motor_program: MotorProgramThreshold,
     /// Numeric values within this fraction of their range match exactly (the iCub run: 0.10).
     pub tolerance: f64,
+    /// How many candidates each [`crate::agent::Step`] lists, most excited first (`None`: all).
+    #[serde(default)]
+    pub trace_candidates: Option<usize>,
 }
 
 impl Default for AgentConfig {
@@ -111,6 +114,7 @@ impl Default for AgentConfig {
             chain_limit: 5,
             motor_program: MotorProgramThreshold::default(),
             tolerance: 0.0,
+            trace_candidates: None,
         }
     }
 }

@@ -2,5 +2,673 @@
 //!
 //! Architecture invariant: nothing here depends on `crate::world`, `crate::model` or
 //! `crate::hardware`; the agent knows its body only through `crate::body::Body`.
+//!
+//! One [`Agent::step`] is one time step of the paper: perceive, select the most excited schema
+//! or chain (Alg. 1–2), execute it (Alg. 3), learn from what happened. `docs/model.md` lists
+//! every reading of the paper this module makes.
 
 pub mod config;
+pub mod excitation;
+mod generalise;
+pub mod graph;
+pub mod memory;
+pub mod schema;
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use serde::Serialize;
+
+use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
+pub use config::AgentConfig;
+use excitation::{Ctx, Scores};
+pub use graph::SchemaGraph;
+pub use memory::Memory;
+use schema::{ActionTemplate, Binding, ChainId, Matcher, Pattern, Schema, SchemaId};
+
+/// Whether a step ran one schema or a chain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepKind {
+    Schema,
+    Chain,
+}
+
+/// How a step was executed: one schema, a chain reflex (the world checked after every schema)
+/// or a motor program (only the final postconditions checked), section 2.2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    Single,
+    Reflex,
+    Motor,
+}
+
+/// One scored candidate of a selection step.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Candidate {
+    pub id: String,
+    pub kind: StepKind,
+    pub actions: Vec<String>,
+    pub excitation: f64,
+    pub similarity: f64,
+    pub novelty: f64,
+    pub habituation: f64,
+    pub lambda: f64,
+}
+
+/// What one execution did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Step {
+    /// The time step (1 for the first execution).
+    pub time: u64,
+    pub kind: StepKind,
+    /// The schema (`s7`) or chain (`c3`) executed.
+    pub id: String,
+    /// The actions sent to the body (fewer than the chain's schemas if a reflex stopped).
+    pub actions: Vec<ActionCall>,
+    pub mode: Mode,
+    pub excitation: f64,
+    /// The schema's postconditions (a chain: every checked schema's) matched the world.
+    pub success: bool,
+    /// Ids of schemas learned in this step.
+    pub learned: Vec<String>,
+    /// Every candidate, most excited first (`AgentConfig::trace_candidates` bounds the list).
+    pub candidates: Vec<Candidate>,
+}
+
+/// A Dev-PSchema agent: its configuration, what it knows of its body, and its memory.
+pub struct Agent {
+    config: AgentConfig,
+    spec: BodySpec,
+    matcher: Matcher,
+    memory: Memory,
+}
+
+/// A selectable thing in one step.
+#[derive(Clone, Debug)]
+enum Pick {
+    Schema {
+        id: SchemaId,
+        binding: Binding,
+        call: ActionCall,
+    },
+    Chain {
+        id: ChainId,
+    },
+}
+
+struct Scored {
+    pick: Pick,
+    scores: Scores,
+    len: usize,
+}
+
+/// Two excitations closer than this are equal (winner-takes-all ties, Alg. 1 line 42).
+const TIE: f64 = 1e-12;
+
+impl Agent {
+    /// A fresh agent with the bootstrap schemas of its agent block.
+    pub fn new(config: AgentConfig, spec: BodySpec) -> Agent {
+        let memory = Memory::new(location_props(&spec));
+        Agent::with_memory(config, spec, memory)
+    }
+
+    /// Resume with a memory saved earlier (schemas, chains, counters, time and statistics are
+    /// all in it). An empty memory is seeded with the bootstrap schemas.
+    pub fn with_memory(config: AgentConfig, spec: BodySpec, mut memory: Memory) -> Agent {
+        if memory.location_props.is_empty() {
+            memory.location_props = location_props(&spec);
+        }
+        let matcher = Matcher::new(&spec, config.tolerance);
+        let mut agent = Agent {
+            config,
+            spec,
+            matcher,
+            memory,
+        };
+        if agent.memory.schemas.is_empty() {
+            for b in agent.config.bootstrap.clone() {
+                let s = Schema {
+                    id: SchemaId(0),
+                    action: ActionTemplate::of(&b.action),
+                    pre: Vec::new(),
+                    post: b.post.iter().map(Pattern::of).collect(),
+                    activations: 0,
+                    successes: 0,
+                    last_run: 0,
+                    recent_runs: Vec::new(),
+                    generalised: false,
+                    bootstrap: true,
+                    sources: Vec::new(),
+                    focus: Vec::new(),
+                };
+                if agent.memory.find(&s).is_none() {
+                    agent.memory.add(s);
+                }
+            }
+        }
+        agent
+    }
+
+    /// Everything learned so far (serialise it to resume).
+    pub fn memory(&self) -> &Memory {
+        &self.memory
+    }
+
+    pub fn config(&self) -> &AgentConfig {
+        &self.config
+    }
+
+    /// A plain view of the schema graph for DOT, JSON and snapshots.
+    pub fn graph(&self) -> SchemaGraph {
+        SchemaGraph::of(&self.memory)
+    }
+
+    /// One execution: perceive, select (Alg. 1–2), execute (Alg. 3), learn.
+    ///
+    /// If the body fails part-way, what was done so far stays counted (a half-run chain counts
+    /// as an unsuccessful activation), the clock still advances, and the error is returned.
+    pub fn step(&mut self, body: &mut dyn Body) -> Result<Step, BodyError> {
+        let ws = body.perceive()?;
+        let now = self.memory.time + 1;
+        self.memory.count_perceived(&ws);
+        let mut scored = self.score_all(&ws, now);
+        let Some(win) = winner(&scored) else {
+            return Err(BodyError::new("the agent has no schema it can apply")
+                .with_help("give the agent block at least one bootstrap schema"));
+        };
+        let chosen = scored[win].pick.clone();
+        let excitation = scored[win].scores.excitation;
+        order(&mut scored);
+        let candidates = self.candidates(&scored);
+        let result = match chosen {
+            Pick::Schema { id, binding, call } => {
+                self.run_schema(body, id, &binding, call, ws, now)
+            }
+            Pick::Chain { id } => self.run_chain(body, id, ws, now),
+        };
+        self.memory.time = now;
+        let (kind, id, actions, mode, success, learned) = result?;
+        Ok(Step {
+            time: now,
+            kind,
+            id,
+            actions,
+            mode,
+            excitation,
+            success,
+            learned: learned.iter().map(|s| s.to_string()).collect(),
+            candidates,
+        })
+    }
+
+    /// Score every applicable schema and every chain starting from one (Alg. 1 and 2).
+    fn score_all(&mut self, ws: &[Observation], now: u64) -> Vec<Scored> {
+        let mut out = Vec::new();
+        let applicable = self.applicable(ws);
+        // Chains first (this registers new ones in memory), then score everything.
+        let chain_ids = self.find_chains(&applicable, now);
+        let ctx = Ctx {
+            model: self.config.excitation,
+            weights: self.config.weights,
+            memory: &self.memory,
+            matcher: &self.matcher,
+            ws,
+            now,
+        };
+        // Candidates are object–action pairs: a schema whose action is aimed at no object is
+        // left out, unless no schema is aimed at any (docs/model.md).
+        let aimed: Vec<(Vec<&Observation>, bool)> = applicable
+            .iter()
+            .map(|(_, _, call)| self.targets(call, ws))
+            .collect();
+        let any_aimed = aimed.iter().any(|(t, _)| !t.is_empty());
+        for ((id, binding, call), (targets, located)) in applicable.iter().zip(aimed) {
+            if any_aimed && targets.is_empty() {
+                continue;
+            }
+            let s = self.memory.schema(*id);
+            let scores = excitation::score_schema(&ctx, s, binding, &targets, located);
+            out.push(Scored {
+                pick: Pick::Schema {
+                    id: *id,
+                    binding: binding.clone(),
+                    call: call.clone(),
+                },
+                scores,
+                len: 1,
+            });
+        }
+        for cid in chain_ids {
+            let c = self.memory.chain(cid);
+            let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
+            let scores = excitation::score_chain(&ctx, c, &members);
+            out.push(Scored {
+                pick: Pick::Chain { id: cid },
+                scores,
+                len: members.len(),
+            });
+        }
+        out
+    }
+
+    /// Schemas whose preconditions the world state satisfies, with their bindings and the
+    /// concrete action they would send (calls the body cannot take are left out).
+    fn applicable(&self, ws: &[Observation]) -> Vec<(SchemaId, Binding, ActionCall)> {
+        let mut out = Vec::new();
+        for sid in self.memory.candidates_for(ws) {
+            let s = self.memory.schema(SchemaId(sid));
+            let limit = if s.generalised { 64 } else { 1 };
+            for b in self.matcher.bindings(&s.pre, ws, limit) {
+                if let Some(call) = s.action.instantiate(&b)
+                    && self.callable(&call)
+                {
+                    out.push((s.id, b, call));
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether the body declares this action with these argument types and ranges.
+    fn callable(&self, call: &ActionCall) -> bool {
+        let Some(a) = self.spec.action(&call.name) else {
+            return false;
+        };
+        a.params.len() == call.args.len()
+            && a.params
+                .iter()
+                .zip(&call.args)
+                .all(|(p, v)| match (&p.kind, v) {
+                    (ParamKind::Int { min, max }, Value::Int(i)) => min <= i && i <= max,
+                    (ParamKind::Float { min, max }, v) => {
+                        v.as_f64().is_some_and(|f| *min <= f && f <= *max)
+                    }
+                    (ParamKind::Sym { choices }, Value::Sym(s)) => choices.contains(s),
+                    (ParamKind::Bool, Value::Bool(_)) => true,
+                    _ => false,
+                })
+    }
+
+    /// The objects an action is aimed at (docs/model.md, "object–action pairs"): those observed
+    /// with the values of its location arguments (`reach 1 3` → the object at x 1, y 3); for an
+    /// action without them, the objects where the body is; with no body position, all objects.
+    /// The flag says whether the action has location arguments.
+    fn targets<'a>(
+        &self,
+        call: &ActionCall,
+        ws: &'a [Observation],
+    ) -> (Vec<&'a Observation>, bool) {
+        let objects: Vec<&Observation> = ws.iter().filter(|o| !o.body).collect();
+        let observed: BTreeSet<&String> = objects.iter().flat_map(|o| o.props.keys()).collect();
+        let mut want: BTreeMap<String, Value> = BTreeMap::new();
+        if let Some(a) = self.spec.action(&call.name) {
+            for (p, v) in a.params.iter().zip(&call.args) {
+                if observed.contains(&p.name) {
+                    want.insert(p.name.clone(), v.clone());
+                }
+            }
+        }
+        let located = !want.is_empty();
+        if want.is_empty() {
+            for b in ws.iter().filter(|o| o.body) {
+                for (k, v) in &b.props {
+                    if self.memory.location_props.contains(k) && observed.contains(k) {
+                        want.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        if want.is_empty() {
+            return (objects, located);
+        }
+        let t: Vec<&Observation> = objects
+            .iter()
+            .copied()
+            .filter(|o| {
+                want.iter().all(|(k, v)| {
+                    o.props
+                        .get(k)
+                        .is_some_and(|ov| self.matcher.same(&o.sensor, k, ov, v))
+                })
+            })
+            .collect();
+        (t, located)
+    }
+
+    /// Alg. 2 as a path search on the pre/post graph: every path of 2..=chain_limit schemas
+    /// from a schema applicable now ends in a target state (its last schema's postconditions).
+    /// New paths are registered as chains; chains that failed last step sit this one out.
+    fn find_chains(
+        &mut self,
+        applicable: &[(SchemaId, Binding, ActionCall)],
+        now: u64,
+    ) -> Vec<ChainId> {
+        let limit = self.config.chain_limit;
+        let mut paths: Vec<Vec<SchemaId>> = Vec::new();
+        let starts: BTreeSet<SchemaId> = applicable
+            .iter()
+            .filter(|(id, _, _)| !self.memory.schema(*id).generalised)
+            .map(|(id, _, _)| *id)
+            .collect();
+        if limit >= 2 {
+            for s in starts {
+                let mut path = vec![s];
+                self.extend_paths(&mut path, limit, &mut paths);
+            }
+        }
+        let mut ids = Vec::with_capacity(paths.len());
+        for p in paths {
+            let c = self.memory.chain_for(&p);
+            if self.memory.chain(c).failed_at == Some(now - 1) && now > 1 {
+                continue;
+            }
+            ids.push(c);
+        }
+        ids
+    }
+
+    fn extend_paths(&self, path: &mut Vec<SchemaId>, limit: usize, out: &mut Vec<Vec<SchemaId>>) {
+        if path.len() >= limit {
+            return;
+        }
+        let Some(&last) = path.last() else { return };
+        for next in self.memory.successors(last) {
+            if path.contains(&next) {
+                continue;
+            }
+            path.push(next);
+            out.push(path.clone());
+            self.extend_paths(path, limit, out);
+            path.pop();
+        }
+    }
+
+    fn candidates(&self, scored: &[Scored]) -> Vec<Candidate> {
+        let n = self.config.trace_candidates.unwrap_or(usize::MAX);
+        scored
+            .iter()
+            .take(n)
+            .map(|s| {
+                let (id, kind, actions) = match &s.pick {
+                    Pick::Schema { id, call, .. } => {
+                        (id.to_string(), StepKind::Schema, vec![call.to_string()])
+                    }
+                    Pick::Chain { id } => (
+                        id.to_string(),
+                        StepKind::Chain,
+                        self.memory
+                            .chain(*id)
+                            .members
+                            .iter()
+                            .map(|m| self.memory.schema(*m).action.to_string())
+                            .collect(),
+                    ),
+                };
+                Candidate {
+                    id,
+                    kind,
+                    actions,
+                    excitation: s.scores.excitation,
+                    similarity: s.scores.similarity,
+                    novelty: s.scores.novelty,
+                    habituation: s.scores.habituation,
+                    lambda: s.scores.lambda,
+                }
+            })
+            .collect()
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn run_schema(
+        &mut self,
+        body: &mut dyn Body,
+        id: SchemaId,
+        binding: &Binding,
+        call: ActionCall,
+        before: Vec<Observation>,
+        now: u64,
+    ) -> Result<(StepKind, String, Vec<ActionCall>, Mode, bool, Vec<SchemaId>), BodyError> {
+        body.act(&call)?;
+        self.memory.record_run(id, now);
+        let after = body.perceive()?;
+        let (success, learned) = self.learn(id, binding, &call, &before, &after, now);
+        Ok((
+            StepKind::Schema,
+            id.to_string(),
+            vec![call],
+            Mode::Single,
+            success,
+            learned.into_iter().collect(),
+        ))
+    }
+
+    /// Alg. 3 for a chain: a chain reflex checks the world after every schema and stops at the
+    /// first mismatch; a motor program checks only the final postconditions.
+    #[allow(clippy::type_complexity)]
+    fn run_chain(
+        &mut self,
+        body: &mut dyn Body,
+        cid: ChainId,
+        ws: Vec<Observation>,
+        now: u64,
+    ) -> Result<(StepKind, String, Vec<ActionCall>, Mode, bool, Vec<SchemaId>), BodyError> {
+        let th = self.config.motor_program;
+        let (members, motor) = {
+            let c = self.memory.chain_mut(cid);
+            let reliability = if c.activations == 0 {
+                0.0
+            } else {
+                f64::from(c.successes) / f64::from(c.activations)
+            };
+            let motor = c.successes >= th.min_successes && reliability > th.min_rate;
+            c.activations += 1;
+            c.last_run = now;
+            c.motor = motor;
+            (c.members.clone(), motor)
+        };
+        let mode = if motor { Mode::Motor } else { Mode::Reflex };
+        let mut actions = Vec::new();
+        let mut learned = Vec::new();
+        let mut before = ws;
+        let mut ok = true;
+        let n = members.len();
+        let outcome: Result<(), BodyError> = (|| {
+            for (i, m) in members.iter().enumerate() {
+                let s = self.memory.schema(*m);
+                let Some(call) = s.action.instantiate(&Binding::default()) else {
+                    ok = false;
+                    return Ok(());
+                };
+                body.act(&call)?;
+                self.memory.record_run(*m, now);
+                actions.push(call.clone());
+                if !motor || i + 1 == n {
+                    let after = body.perceive()?;
+                    let (success, l) =
+                        self.learn(*m, &Binding::default(), &call, &before, &after, now);
+                    learned.extend(l);
+                    before = after;
+                    if !success {
+                        ok = false;
+                        return Ok(());
+                    }
+                } else {
+                    // A motor program does not look; the member counts as run.
+                }
+            }
+            Ok(())
+        })();
+        if outcome.is_err() {
+            ok = false;
+        }
+        if ok && motor {
+            // The final state confirms the whole program: the unchecked members count too.
+            for m in &members[..n.saturating_sub(1)] {
+                self.memory.schema_mut(*m).successes += 1;
+            }
+        }
+        let c = self.memory.chain_mut(cid);
+        if ok {
+            c.successes += 1;
+        } else {
+            c.failed_at = Some(now);
+            c.motor = false;
+        }
+        outcome?;
+        Ok((StepKind::Chain, cid.to_string(), actions, mode, ok, learned))
+    }
+
+    /// Count the outcome of one executed schema and, when the world did something it did not
+    /// predict, record the experience as a new schema (section 2). Returns success and what was
+    /// learned.
+    fn learn(
+        &mut self,
+        id: SchemaId,
+        binding: &Binding,
+        call: &ActionCall,
+        before: &[Observation],
+        after: &[Observation],
+        now: u64,
+    ) -> (bool, Vec<SchemaId>) {
+        let s = self.memory.schema(id);
+        let success = self.matcher.satisfied(&s.post, after, binding);
+        // The schema's focus as observed afterwards: it appeared in a schema (eq. 3).
+        let mut featured: Vec<Observation> = after
+            .iter()
+            .filter(|o| {
+                s.focus
+                    .iter()
+                    .any(|p| self.matcher.matches(p, o, &mut binding.clone()))
+            })
+            .cloned()
+            .collect();
+        let appeared: Vec<&Observation> = after.iter().filter(|o| !before.contains(o)).collect();
+        let vanished: Vec<&Observation> = before.iter().filter(|o| !after.contains(o)).collect();
+        let unpredicted = appeared.iter().any(|o| {
+            !s.post
+                .iter()
+                .any(|p| self.matcher.matches(p, o, &mut binding.clone()))
+        });
+        let changed = !appeared.is_empty() || !vanished.is_empty();
+        if success {
+            self.memory.schema_mut(id).successes += 1;
+        }
+        let mut learned = Vec::new();
+        if changed && (!success || unpredicted) {
+            let (targets, _) = self.targets(call, before);
+            let mut focus: Vec<Pattern> = Vec::new();
+            for o in targets
+                .into_iter()
+                .chain(appeared.iter().copied())
+                .chain(vanished.iter().copied())
+                .filter(|o| !o.body)
+            {
+                let p = Pattern::of(o);
+                if !focus.contains(&p) {
+                    focus.push(p);
+                }
+            }
+            let new = Schema {
+                id: SchemaId(0),
+                action: ActionTemplate::of(call),
+                pre: before.iter().map(Pattern::of).collect(),
+                post: after.iter().map(Pattern::of).collect(),
+                activations: 0,
+                successes: 0,
+                last_run: 0,
+                recent_runs: Vec::new(),
+                generalised: false,
+                bootstrap: false,
+                sources: Vec::new(),
+                focus,
+            };
+            if self.memory.find(&new).is_none() {
+                featured.extend(
+                    new.focus
+                        .iter()
+                        .filter_map(|p| p.instantiate(&Binding::default()))
+                        .filter(|o| after.contains(o)),
+                );
+                let nid = self.memory.add(new);
+                learned.push(nid);
+                if let Some(g) = generalise::generalise(&mut self.memory, nid) {
+                    learned.push(g);
+                }
+            }
+        }
+        self.memory.count_in_schema(&featured, now);
+        (success, learned)
+    }
+}
+
+/// The winner (Alg. 1 lines 20 and 42): the most excited schema or chain; a chain wins an
+/// equal excitation, a longer chain wins among equal chains, then the older (lower id).
+fn winner(scored: &[Scored]) -> Option<usize> {
+    let mut best_schema: Option<usize> = None;
+    let mut best_chain: Option<usize> = None;
+    for (i, s) in scored.iter().enumerate() {
+        match s.pick {
+            Pick::Schema { .. } => {
+                if best_schema
+                    .is_none_or(|b| s.scores.excitation > scored[b].scores.excitation + TIE)
+                {
+                    best_schema = Some(i);
+                }
+            }
+            Pick::Chain { .. } => {
+                let better = match best_chain {
+                    None => true,
+                    Some(b) => {
+                        let (e, f) = (s.scores.excitation, scored[b].scores.excitation);
+                        e > f + TIE || ((e - f).abs() <= TIE && s.len > scored[b].len)
+                    }
+                };
+                if better {
+                    best_chain = Some(i);
+                }
+            }
+        }
+    }
+    match (best_schema, best_chain) {
+        (Some(s), Some(c)) => {
+            if scored[c].scores.excitation + TIE >= scored[s].scores.excitation {
+                Some(c)
+            } else {
+                Some(s)
+            }
+        }
+        (s, c) => s.or(c),
+    }
+}
+
+/// Most excited first; ties as [`winner`] breaks them, so the list reads top-down.
+fn order(scored: &mut [Scored]) {
+    scored.sort_by(|a, b| {
+        let ea = a.scores.excitation;
+        let eb = b.scores.excitation;
+        if (ea - eb).abs() > TIE {
+            return eb.total_cmp(&ea);
+        }
+        let ka = matches!(a.pick, Pick::Chain { .. });
+        let kb = matches!(b.pick, Pick::Chain { .. });
+        kb.cmp(&ka)
+            .then(b.len.cmp(&a.len))
+            .then_with(|| pick_key(&a.pick).cmp(&pick_key(&b.pick)))
+    });
+}
+
+fn pick_key(p: &Pick) -> (u32, Binding) {
+    match p {
+        Pick::Schema { id, binding, .. } => (id.0, binding.clone()),
+        Pick::Chain { id } => (id.0, Binding::default()),
+    }
+}
+
+/// Action parameter names: where they equal observed property names they are locations.
+fn location_props(spec: &BodySpec) -> BTreeSet<String> {
+    spec.actions
+        .iter()
+        .flat_map(|a| a.params.iter().map(|p| p.name.clone()))
+        .collect()
+}

@@ -1,0 +1,504 @@
+//! The agent's memory: schemas, chains, the clock and the observation statistics, with the
+//! indexes that keep a selection step from rescanning every schema.
+//!
+//! Only the data is serialised; the indexes (feature → schemas, the petgraph pre/post graph,
+//! chain lookup) are rebuilt on load, so a saved memory stays small and cannot disagree with
+//! itself.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use petgraph::graph::{DiGraph, NodeIndex};
+use serde::{Deserialize, Serialize};
+
+use super::schema::{Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term};
+use crate::body::{Observation, Value};
+
+/// How an observation is counted for novelty and habituation (eqs. 2–5).
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum StatKey {
+    /// One property value of an object perception (`visual colour red`): the `paper` model's
+    /// per-feature novelty.
+    Feature {
+        sensor: String,
+        prop: String,
+        value: Value,
+    },
+    /// The object perception without its location properties: the `authors` model's identity.
+    Object {
+        sensor: String,
+        props: Vec<(String, Value)>,
+    },
+}
+
+/// Counters of one [`StatKey`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Stat {
+    /// `C(O_e)`: time steps at which it was in the perceived world state.
+    pub perceived: u64,
+    /// `C(O_s)`: time steps at which it appeared in an executed or learned schema's outcome.
+    pub in_schemas: u64,
+    #[serde(default)]
+    pub last_in_schemas: u64,
+    /// Eq. 4: how many schemas containing it were executed at least twice, and the sum of their
+    /// last execution times.
+    pub hab_n: u64,
+    pub hab_sum: u64,
+    /// The last three time steps at which a schema containing it ran (the `authors` model).
+    #[serde(default)]
+    pub recent: Vec<u64>,
+}
+
+/// Everything the agent has learned; serialise it to resume a run.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(from = "MemoryData", into = "MemoryData")]
+pub struct Memory {
+    pub(crate) schemas: Vec<Schema>,
+    pub(crate) chains: Vec<Chain>,
+    /// Completed time steps (an execution of a schema or a chain is one step).
+    pub(crate) time: u64,
+    pub(crate) stats: BTreeMap<StatKey, Stat>,
+    /// Location properties (`x`, `y`): action parameters named like observed properties.
+    pub(crate) location_props: BTreeSet<String>,
+    pub(crate) index: Index,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct MemoryData {
+    version: u32,
+    time: u64,
+    location_props: BTreeSet<String>,
+    schemas: Vec<Schema>,
+    chains: Vec<Chain>,
+    stats: Vec<(StatKey, Stat)>,
+}
+
+impl From<MemoryData> for Memory {
+    fn from(d: MemoryData) -> Memory {
+        let mut m = Memory {
+            schemas: Vec::new(),
+            chains: d.chains,
+            time: d.time,
+            stats: d.stats.into_iter().collect(),
+            location_props: d.location_props,
+            index: Index::default(),
+        };
+        for s in d.schemas {
+            m.schemas.push(s);
+            let id = SchemaId(m.schemas.len() as u32 - 1);
+            m.index_schema(id);
+        }
+        // Edges need every schema indexed first.
+        for i in 0..m.schemas.len() {
+            m.link_schema(SchemaId(i as u32));
+        }
+        for c in &m.chains {
+            m.index.chain_by_members.insert(c.members.clone(), c.id);
+        }
+        m
+    }
+}
+
+impl From<Memory> for MemoryData {
+    fn from(m: Memory) -> MemoryData {
+        MemoryData {
+            version: 1,
+            time: m.time,
+            location_props: m.location_props,
+            schemas: m.schemas,
+            chains: m.chains,
+            stats: m.stats.into_iter().collect(),
+        }
+    }
+}
+
+/// A property a condition requires, for the inverted indexes; `value: None` stands for a
+/// variable (or a number compared with a tolerance) and matches any value.
+pub(crate) type Feature = (String, String, Option<Value>);
+
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Index {
+    /// Feature → schemas whose preconditions require it.
+    pre: BTreeMap<Feature, Vec<u32>>,
+    /// Distinct features of each schema's preconditions.
+    pre_features: Vec<u32>,
+    /// Schemas with no preconditions (always applicable).
+    no_pre: Vec<u32>,
+    /// Feature → concrete schemas whose postconditions contain it.
+    post: BTreeMap<Feature, Vec<u32>>,
+    /// Same action, pre and post → schema, so an experience is stored once.
+    by_content: BTreeMap<String, SchemaId>,
+    /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions.
+    pub(crate) graph: DiGraph<SchemaId, ()>,
+    pub(crate) chain_by_members: BTreeMap<Vec<SchemaId>, ChainId>,
+    /// Concrete non-bootstrap schemas by (action name, shape), for generalisation.
+    pub(crate) by_shape: BTreeMap<String, Vec<SchemaId>>,
+    /// Generalised schemas by shape, so the same generalisation is formed once.
+    pub(crate) general_by_shape: BTreeMap<String, SchemaId>,
+}
+
+impl Default for Memory {
+    fn default() -> Self {
+        Memory::new(BTreeSet::new())
+    }
+}
+
+impl Memory {
+    pub(crate) fn new(location_props: BTreeSet<String>) -> Memory {
+        Memory {
+            schemas: Vec::new(),
+            chains: Vec::new(),
+            time: 0,
+            stats: BTreeMap::new(),
+            location_props,
+            index: Index::default(),
+        }
+    }
+
+    /// All schemas, by id.
+    pub fn schemas(&self) -> &[Schema] {
+        &self.schemas
+    }
+
+    /// All chains found so far, by id.
+    pub fn chains(&self) -> &[Chain] {
+        &self.chains
+    }
+
+    /// Completed time steps.
+    pub fn time(&self) -> u64 {
+        self.time
+    }
+
+    pub fn schema(&self, id: SchemaId) -> &Schema {
+        &self.schemas[id.0 as usize]
+    }
+
+    pub(crate) fn schema_mut(&mut self, id: SchemaId) -> &mut Schema {
+        &mut self.schemas[id.0 as usize]
+    }
+
+    pub fn chain(&self, id: ChainId) -> &Chain {
+        &self.chains[id.0 as usize]
+    }
+
+    pub(crate) fn chain_mut(&mut self, id: ChainId) -> &mut Chain {
+        &mut self.chains[id.0 as usize]
+    }
+
+    pub fn stat(&self, key: &StatKey) -> Option<&Stat> {
+        self.stats.get(key)
+    }
+
+    /// The schema with this action and conditions, if it is already stored.
+    pub(crate) fn find(&self, s: &Schema) -> Option<SchemaId> {
+        self.index.by_content.get(&content_key(s)).copied()
+    }
+
+    /// Store a new schema and index it; returns its id.
+    pub(crate) fn add(&mut self, mut s: Schema) -> SchemaId {
+        let id = SchemaId(self.schemas.len() as u32);
+        s.id = id;
+        self.schemas.push(s);
+        self.index_schema(id);
+        self.link_schema(id);
+        id
+    }
+
+    fn index_schema(&mut self, id: SchemaId) {
+        let s = &self.schemas[id.0 as usize];
+        let node = self.index.graph.add_node(id);
+        debug_assert_eq!(node.index(), id.0 as usize);
+        self.index.by_content.insert(content_key(s), id);
+        let feats: BTreeSet<Feature> = s.pre.iter().flat_map(features).collect();
+        self.index.pre_features.push(feats.len() as u32);
+        if feats.is_empty() {
+            self.index.no_pre.push(id.0);
+        }
+        for f in feats {
+            self.index.pre.entry(f).or_default().push(id.0);
+        }
+        if !s.generalised {
+            let pf: BTreeSet<Feature> = s.post.iter().flat_map(features).collect();
+            for f in pf {
+                self.index.post.entry(f).or_default().push(id.0);
+            }
+        }
+        if s.generalised {
+            self.index
+                .general_by_shape
+                .insert(shape_key(s, &self.location_props), id);
+        } else if !s.bootstrap {
+            self.index
+                .by_shape
+                .entry(shape_key(s, &self.location_props))
+                .or_default()
+                .push(id);
+        }
+    }
+
+    /// Add the pre/post graph edges of a newly stored schema, found through the indexes.
+    fn link_schema(&mut self, id: SchemaId) {
+        let s = &self.schemas[id.0 as usize];
+        if s.generalised {
+            return;
+        }
+        let matcher = Matcher::new(&crate::body::BodySpec::default(), 0.0);
+        // Out-edges: schemas whose preconditions this one's postconditions entail.
+        let post_obs: Vec<Observation> = s
+            .post
+            .iter()
+            .filter_map(|p| p.instantiate(&Default::default()))
+            .collect();
+        let mut outs = Vec::new();
+        if !post_obs.is_empty() {
+            for t in self.candidates_for(&post_obs) {
+                let ts = &self.schemas[t as usize];
+                if ts.generalised || ts.pre.is_empty() || t == id.0 {
+                    continue;
+                }
+                if matcher.satisfied(&ts.pre, &post_obs, &Default::default()) {
+                    outs.push(t);
+                }
+            }
+        }
+        // In-edges: schemas whose postconditions entail this one's preconditions.
+        let mut ins = Vec::new();
+        if !s.pre.is_empty() {
+            let feats: BTreeSet<Feature> = s.pre.iter().flat_map(features).collect();
+            let rarest = feats
+                .iter()
+                .map(|f| self.index.post.get(f).map_or(&[][..], |v| v.as_slice()))
+                .min_by_key(|v| v.len())
+                .unwrap_or(&[]);
+            for &src in rarest {
+                if src == id.0 {
+                    continue;
+                }
+                let ss = &self.schemas[src as usize];
+                let obs: Vec<Observation> = ss
+                    .post
+                    .iter()
+                    .filter_map(|p| p.instantiate(&Default::default()))
+                    .collect();
+                if matcher.satisfied(&s.pre, &obs, &Default::default()) {
+                    ins.push(src);
+                }
+            }
+        }
+        let me = NodeIndex::new(id.0 as usize);
+        for t in outs {
+            self.index
+                .graph
+                .update_edge(me, NodeIndex::new(t as usize), ());
+        }
+        for src in ins {
+            self.index
+                .graph
+                .update_edge(NodeIndex::new(src as usize), me, ());
+        }
+    }
+
+    /// Schemas whose precondition features all occur in `ws` (a superset of the applicable
+    /// ones, sorted by id): the posting lists of the state's features, counted.
+    pub(crate) fn candidates_for(&self, ws: &[Observation]) -> Vec<u32> {
+        let mut feats: BTreeSet<Feature> = BTreeSet::new();
+        for o in ws {
+            for (k, v) in &o.props {
+                feats.insert((o.sensor.clone(), k.clone(), Some(v.clone())));
+                feats.insert((o.sensor.clone(), k.clone(), None));
+            }
+        }
+        let mut counts: BTreeMap<u32, u32> = BTreeMap::new();
+        for f in &feats {
+            if let Some(list) = self.index.pre.get(f) {
+                for &s in list {
+                    *counts.entry(s).or_default() += 1;
+                }
+            }
+        }
+        let mut out: Vec<u32> = counts
+            .into_iter()
+            .filter(|&(s, c)| c == self.index.pre_features[s as usize])
+            .map(|(s, _)| s)
+            .collect();
+        out.extend_from_slice(&self.index.no_pre);
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// The schemas an edge leads to from `id`, sorted.
+    pub(crate) fn successors(&self, id: SchemaId) -> Vec<SchemaId> {
+        let mut v: Vec<SchemaId> = self
+            .index
+            .graph
+            .neighbors(NodeIndex::new(id.0 as usize))
+            .map(|n| self.index.graph[n])
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
+    /// The chain with these members, registering it (Alg. 2, line 17) if it is new.
+    pub(crate) fn chain_for(&mut self, members: &[SchemaId]) -> ChainId {
+        if let Some(&c) = self.index.chain_by_members.get(members) {
+            return c;
+        }
+        let id = ChainId(self.chains.len() as u32);
+        self.chains.push(Chain {
+            id,
+            members: members.to_vec(),
+            activations: 0,
+            successes: 0,
+            last_run: 0,
+            motor: false,
+            failed_at: None,
+        });
+        self.index.chain_by_members.insert(members.to_vec(), id);
+        id
+    }
+
+    /// The stat keys an object perception is counted under.
+    pub(crate) fn keys_of(&self, o: &Observation) -> Vec<StatKey> {
+        let mut keys: Vec<StatKey> = o
+            .props
+            .iter()
+            .map(|(k, v)| StatKey::Feature {
+                sensor: o.sensor.clone(),
+                prop: k.clone(),
+                value: v.clone(),
+            })
+            .collect();
+        keys.push(self.object_key(o));
+        keys
+    }
+
+    pub(crate) fn object_key(&self, o: &Observation) -> StatKey {
+        StatKey::Object {
+            sensor: o.sensor.clone(),
+            props: o
+                .props
+                .iter()
+                .filter(|(k, _)| !self.location_props.contains(*k))
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect(),
+        }
+    }
+
+    /// Count a perceived world state (`C(O_e)`, eq. 3).
+    pub(crate) fn count_perceived(&mut self, ws: &[Observation]) {
+        let mut keys = BTreeSet::new();
+        for o in ws.iter().filter(|o| !o.body) {
+            keys.extend(self.keys_of(o));
+        }
+        for k in keys {
+            self.stats.entry(k).or_default().perceived += 1;
+        }
+    }
+
+    /// Count the observations of an outcome that appeared in a schema (`C(O_s)`, eq. 3), at
+    /// most once per time step.
+    pub(crate) fn count_in_schema(&mut self, confirmed: &[Observation], t: u64) {
+        let mut keys = BTreeSet::new();
+        for o in confirmed.iter().filter(|o| !o.body) {
+            keys.extend(self.keys_of(o));
+        }
+        for k in keys {
+            let st = self.stats.entry(k).or_default();
+            if st.last_in_schemas != t {
+                st.last_in_schemas = t;
+                st.in_schemas += 1;
+            }
+        }
+    }
+
+    /// Record that a schema ran at step `t`, keeping the habituation aggregates (eq. 4) of the
+    /// observations it contains up to date without rescanning schemas.
+    pub(crate) fn record_run(&mut self, id: SchemaId, t: u64) {
+        let old_last = self.schemas[id.0 as usize].last_run;
+        self.schemas[id.0 as usize].record_run(t);
+        let s = &self.schemas[id.0 as usize];
+        if s.generalised {
+            return;
+        }
+        let acts = s.activations;
+        let mut keys = BTreeSet::new();
+        for p in s.focus.iter().filter(|p| !p.body) {
+            if let Some(o) = p.instantiate(&Default::default()) {
+                keys.extend(self.keys_of(&o));
+            }
+        }
+        for k in keys {
+            let st = self.stats.entry(k).or_default();
+            if acts == 2 {
+                st.hab_n += 1;
+                st.hab_sum += t;
+            } else if acts > 2 {
+                st.hab_sum = st.hab_sum + t - old_last;
+            }
+            if st.recent.last() != Some(&t) {
+                st.recent.push(t);
+                if st.recent.len() > 3 {
+                    st.recent.remove(0);
+                }
+            }
+        }
+    }
+}
+
+/// The features a pattern requires (variables match any value).
+fn features(p: &Pattern) -> Vec<Feature> {
+    p.props
+        .iter()
+        .map(|(k, t)| {
+            let v = match t {
+                Term::Val(v) => Some(v.clone()),
+                Term::Var { .. } => None,
+            };
+            (p.sensor.clone(), k.clone(), v)
+        })
+        .collect()
+}
+
+fn content_key(s: &Schema) -> String {
+    let mut k = format!("{}|{}|", s.generalised, s.action);
+    for p in &s.pre {
+        k.push_str(&p.to_string());
+        k.push(';');
+    }
+    k.push('|');
+    for p in &s.post {
+        k.push_str(&p.to_string());
+        k.push(';');
+    }
+    k
+}
+
+/// Action name plus the sensors and property names (not values) of pre and post, with the
+/// values of non-location properties: schemas of one shape differ only where they could be
+/// generalised.
+pub(crate) fn shape_key(s: &Schema, location: &BTreeSet<String>) -> String {
+    let mut k = format!("{}/{}|", s.action.name, s.action.args.len());
+    for (name, pats) in [("pre", &s.pre), ("post", &s.post)] {
+        k.push_str(name);
+        let mut parts: Vec<String> = pats
+            .iter()
+            .map(|p| {
+                let mut q = format!("{}{{", p.sensor);
+                for (prop, t) in &p.props {
+                    if location.contains(prop) {
+                        q.push_str(&format!("{prop}:_,"));
+                    } else {
+                        q.push_str(&format!("{prop}:{t},"));
+                    }
+                }
+                q.push('}');
+                q
+            })
+            .collect();
+        parts.sort();
+        k.push_str(&parts.join(";"));
+        k.push('|');
+    }
+    k
+}

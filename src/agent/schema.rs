@@ -1,0 +1,408 @@
+//! Schemas and chains as the agent stores them, and how their conditions match a world state.
+//!
+//! A condition is a list of [`Pattern`]s. A pattern matches a perceived [`Observation`] of the
+//! same sensor whose properties include the pattern's (a pattern may list a subset of the
+//! properties, as the bootstrap reach does with the hand position). Generalised schemas use
+//! [`Term::Var`] (`$x`, `$x+1`), bound from the world state when the schema is applied.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use crate::body::{ActionCall, BodySpec, Observation, Value};
+
+/// A schema's stable id (`s7` is `SchemaId(7)`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct SchemaId(pub u32);
+
+impl fmt::Display for SchemaId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "s{}", self.0)
+    }
+}
+
+/// A chain's stable id (`c3` is `ChainId(3)`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct ChainId(pub u32);
+
+impl fmt::Display for ChainId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "c{}", self.0)
+    }
+}
+
+/// One property value in a condition: a constant, or a variable of a generalised schema
+/// (`$x`, or `$x+1` for a value that moves with `$x`).
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Term {
+    Val(Value),
+    Var { var: String, offset: i64 },
+}
+
+impl fmt::Display for Term {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Term::Val(v) => write!(f, "{v}"),
+            Term::Var { var, offset: 0 } => write!(f, "${var}"),
+            Term::Var { var, offset } if *offset > 0 => write!(f, "${var}+{offset}"),
+            Term::Var { var, offset } => write!(f, "${var}{offset}"),
+        }
+    }
+}
+
+/// One expected observation: a sensor and some of its properties.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Pattern {
+    pub sensor: String,
+    #[serde(default)]
+    pub body: bool,
+    pub props: BTreeMap<String, Term>,
+}
+
+impl Pattern {
+    /// The pattern that matches exactly this observation.
+    pub fn of(obs: &Observation) -> Pattern {
+        Pattern {
+            sensor: obs.sensor.clone(),
+            body: obs.body,
+            props: obs
+                .props
+                .iter()
+                .map(|(k, v)| (k.clone(), Term::Val(v.clone())))
+                .collect(),
+        }
+    }
+
+    pub fn is_concrete(&self) -> bool {
+        self.props.values().all(|t| matches!(t, Term::Val(_)))
+    }
+
+    /// The observation this pattern stands for under a binding (`None` if a variable is unbound).
+    pub fn instantiate(&self, b: &Binding) -> Option<Observation> {
+        let mut props = BTreeMap::new();
+        for (k, t) in &self.props {
+            props.insert(k.clone(), b.value(t)?);
+        }
+        Some(Observation {
+            sensor: self.sensor.clone(),
+            body: self.body,
+            props,
+        })
+    }
+}
+
+impl fmt::Display for Pattern {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} {{", self.sensor)?;
+        let mut first = true;
+        for (k, v) in &self.props {
+            if !first {
+                f.write_str(",")?;
+            }
+            first = false;
+            write!(f, " {k}: {v}")?;
+        }
+        f.write_str(" }")
+    }
+}
+
+/// An action with its arguments, which may be variables in a generalised schema.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct ActionTemplate {
+    pub name: String,
+    #[serde(default)]
+    pub args: Vec<Term>,
+}
+
+impl ActionTemplate {
+    pub fn of(call: &ActionCall) -> ActionTemplate {
+        ActionTemplate {
+            name: call.name.clone(),
+            args: call.args.iter().cloned().map(Term::Val).collect(),
+        }
+    }
+
+    pub fn instantiate(&self, b: &Binding) -> Option<ActionCall> {
+        let mut args = Vec::with_capacity(self.args.len());
+        for a in &self.args {
+            args.push(b.value(a)?);
+        }
+        Some(ActionCall::new(self.name.clone(), args))
+    }
+}
+
+impl fmt::Display for ActionTemplate {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name)?;
+        for a in &self.args {
+            write!(f, " {a}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Values of the variables of a generalised schema.
+#[derive(Clone, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Binding(pub BTreeMap<String, Value>);
+
+impl Binding {
+    pub fn value(&self, t: &Term) -> Option<Value> {
+        match t {
+            Term::Val(v) => Some(v.clone()),
+            Term::Var { var, offset } => {
+                let v = self.0.get(var)?;
+                shift(v, *offset)
+            }
+        }
+    }
+}
+
+/// `v + offset` for integers; any value with offset 0.
+fn shift(v: &Value, offset: i64) -> Option<Value> {
+    if offset == 0 {
+        return Some(v.clone());
+    }
+    match v {
+        Value::Int(i) => i.checked_add(offset).map(Value::Int),
+        _ => None,
+    }
+}
+
+/// What one schema knows (the paper, section 2 and Table 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Schema {
+    pub id: SchemaId,
+    pub action: ActionTemplate,
+    /// What held before the action (empty for bootstrap schemas).
+    pub pre: Vec<Pattern>,
+    /// What it predicts after the action.
+    pub post: Vec<Pattern>,
+    pub activations: u32,
+    pub successes: u32,
+    /// The time step of the last execution; 0 = never executed.
+    pub last_run: u64,
+    /// The time steps of the last three executions, oldest first (the `authors` habituation).
+    #[serde(default)]
+    pub recent_runs: Vec<u64>,
+    /// True for a schema with variables formed by generalisation.
+    #[serde(default)]
+    pub generalised: bool,
+    /// True for the schemas of the agent block.
+    #[serde(default)]
+    pub bootstrap: bool,
+    /// For a generalised schema: the concrete schemas it was formed from.
+    #[serde(default)]
+    pub sources: Vec<SchemaId>,
+    /// The object perceptions the schema is about: those its action was aimed at and those its
+    /// action changed. Novelty and habituation (eqs. 2–5) count these, not bystanders.
+    #[serde(default)]
+    pub focus: Vec<Pattern>,
+}
+
+impl Schema {
+    /// Success rate `S_r` (eq. 7). A schema never executed has no evidence of failing; it counts
+    /// as fully reliable (docs/model.md, "S_r before the first execution").
+    pub fn success_rate(&self) -> f64 {
+        if self.activations == 0 {
+            1.0
+        } else {
+            f64::from(self.successes) / f64::from(self.activations)
+        }
+    }
+
+    pub(crate) fn record_run(&mut self, t: u64) {
+        self.activations += 1;
+        self.last_run = t;
+        self.recent_runs.push(t);
+        if self.recent_runs.len() > 3 {
+            self.recent_runs.remove(0);
+        }
+    }
+}
+
+/// A chain of schemas found by path search (section 2.2), with its own statistics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Chain {
+    pub id: ChainId,
+    pub members: Vec<SchemaId>,
+    pub activations: u32,
+    pub successes: u32,
+    pub last_run: u64,
+    /// Runs as a motor program (only the final postconditions are checked).
+    pub motor: bool,
+    /// The step at which it last failed: it sits out the step after (section 2.2.1).
+    #[serde(default)]
+    pub failed_at: Option<u64>,
+}
+
+impl Chain {
+    /// `C_r`: the chain's success rate; 1 before its first run (as for schemas).
+    pub fn success_rate(&self) -> f64 {
+        if self.activations == 0 {
+            1.0
+        } else {
+            f64::from(self.successes) / f64::from(self.activations)
+        }
+    }
+}
+
+/// How property values are compared: exactly, within the agent block's numeric tolerance, or
+/// partially (eq. 1 and its footnote 2).
+#[derive(Clone, Debug)]
+pub struct Matcher {
+    ranges: BTreeMap<(String, String), (f64, f64)>,
+    tolerance: f64,
+}
+
+impl Matcher {
+    pub fn new(spec: &BodySpec, tolerance: f64) -> Matcher {
+        let ranges = spec
+            .ranges
+            .iter()
+            .map(|r| ((r.sensor.clone(), r.prop.clone()), (r.min, r.max)))
+            .collect();
+        Matcher { ranges, tolerance }
+    }
+
+    pub fn range(&self, sensor: &str, prop: &str) -> Option<(f64, f64)> {
+        self.ranges
+            .get(&(sensor.to_string(), prop.to_string()))
+            .copied()
+    }
+
+    /// Whether the values count as the same (≅): equal, or numbers within the tolerance.
+    pub fn same(&self, sensor: &str, prop: &str, a: &Value, b: &Value) -> bool {
+        if a == b {
+            return true;
+        }
+        if self.tolerance <= 0.0 {
+            return false;
+        }
+        match (a.as_f64(), b.as_f64()) {
+            (Some(x), Some(y)) => {
+                let span = match self.range(sensor, prop) {
+                    Some((lo, hi)) if hi > lo => hi - lo,
+                    _ => x.abs().max(y.abs()).max(1.0),
+                };
+                (x - y).abs() <= self.tolerance * span + 1e-12
+            }
+            _ => false,
+        }
+    }
+
+    /// `Sim(ρ_i, ζ_j)` for the same property (eq. 1): 1 when the same, otherwise 0.5; for numbers
+    /// with a known range between 0.5 and 1.0 by distance (footnote 2).
+    pub fn prop_sim(&self, sensor: &str, prop: &str, a: &Value, b: &Value) -> f64 {
+        if self.same(sensor, prop, a, b) {
+            return 1.0;
+        }
+        if let (Some(x), Some(y), Some((lo, hi))) =
+            (a.as_f64(), b.as_f64(), self.range(sensor, prop))
+            && hi > lo
+        {
+            let d = ((x - y).abs() / (hi - lo)).min(1.0);
+            return 0.5 + 0.5 * (1.0 - d);
+        }
+        0.5
+    }
+
+    /// Does `obs` satisfy `pat`, extending `b` with the variables it binds?
+    pub fn matches(&self, pat: &Pattern, obs: &Observation, b: &mut Binding) -> bool {
+        if pat.sensor != obs.sensor || pat.body != obs.body {
+            return false;
+        }
+        let mut added: Vec<String> = Vec::new();
+        for (k, t) in &pat.props {
+            let Some(v) = obs.props.get(k) else {
+                undo(b, &added);
+                return false;
+            };
+            let ok = match t {
+                Term::Val(c) => self.same(&obs.sensor, k, c, v),
+                Term::Var { var, offset } => match b.0.get(var) {
+                    Some(bound) => match shift(bound, *offset) {
+                        Some(want) => self.same(&obs.sensor, k, &want, v),
+                        None => false,
+                    },
+                    None => match shift(v, -*offset) {
+                        Some(base) => {
+                            b.0.insert(var.clone(), base);
+                            added.push(var.clone());
+                            true
+                        }
+                        None => false,
+                    },
+                },
+            };
+            if !ok {
+                undo(b, &added);
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Every binding under which each pattern matches a distinct observation of `ws`
+    /// (for concrete patterns: at most one, the empty binding). Stops after `limit` bindings.
+    pub fn bindings(&self, pats: &[Pattern], ws: &[Observation], limit: usize) -> Vec<Binding> {
+        let mut out = Vec::new();
+        let mut used = vec![false; ws.len()];
+        let mut b = Binding::default();
+        self.search(pats, ws, &mut used, &mut b, &mut out, limit);
+        out.sort();
+        out.dedup();
+        out
+    }
+
+    fn search(
+        &self,
+        pats: &[Pattern],
+        ws: &[Observation],
+        used: &mut [bool],
+        b: &mut Binding,
+        out: &mut Vec<Binding>,
+        limit: usize,
+    ) {
+        if out.len() >= limit {
+            return;
+        }
+        let Some((first, rest)) = pats.split_first() else {
+            out.push(b.clone());
+            return;
+        };
+        for i in 0..ws.len() {
+            if used[i] {
+                continue;
+            }
+            let saved = b.clone();
+            if self.matches(first, &ws[i], b) {
+                used[i] = true;
+                self.search(rest, ws, used, b, out, limit);
+                used[i] = false;
+                // A concrete pattern needs only one witness.
+                if first.is_concrete() && !out.is_empty() {
+                    *b = saved;
+                    return;
+                }
+            }
+            *b = saved;
+        }
+    }
+
+    /// Whether the world state satisfies all the patterns (≅, section 2.2.1's "match").
+    pub fn satisfied(&self, pats: &[Pattern], ws: &[Observation], b: &Binding) -> bool {
+        let mut b = b.clone();
+        let mut used = vec![false; ws.len()];
+        let mut out = Vec::new();
+        self.search(pats, ws, &mut used, &mut b, &mut out, 1);
+        !out.is_empty()
+    }
+}
+
+fn undo(b: &mut Binding, added: &[String]) {
+    for k in added {
+        b.0.remove(k);
+    }
+}
