@@ -2,3 +2,5 @@
 
 /// Trace records (JSON lines).
 pub mod trace;
+/// Weight overrides and sweep axes.
+pub mod weights;

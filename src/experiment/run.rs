@@ -1,0 +1,190 @@
+//! Running the stages of an experiment: the agent plays, the stage decides when to stop and
+//! what to change in the world between executions.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::agent::{Agent, Step};
+use crate::body::{Body, BodyError};
+use crate::experiment::trace::{CandidateRecord, EndReason, Record, StageEnd, StepRecord};
+use crate::model::{Condition, Scenario, Stage, StageOp};
+
+/// What a stage needs of the world besides the body: changing it between executions, asking
+/// whether a stage's condition holds, and its true state for the trace.
+///
+/// The simulator has all of it; a robot can only do some (`docs/hardware.md`).
+pub trait Environment {
+    /// The body the agent plays with.
+    fn body(&mut self) -> &mut dyn Body;
+    /// Carry out a stage operation (reset, add, remove).
+    fn apply(&mut self, op: &StageOp) -> Result<(), BodyError>;
+    /// Whether a stage's `until` condition holds now.
+    fn holds(&mut self, condition: &Condition) -> Result<bool, BodyError>;
+    /// The true state (entity → property → value); empty when it is not known (a robot).
+    fn state(&self) -> BTreeMap<String, BTreeMap<String, serde_json::Value>>;
+}
+
+/// Options of one run that are not in the scenario.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Keep every candidate's scores in the step records (the trace and plots need them).
+    pub candidates: bool,
+    /// Set by Ctrl-C: the run stops between executions, never in the middle of one.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+/// Why a run stopped early. The agent's memory is intact in every case: the caller saves it.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+pub enum RunError {
+    #[error("the body failed in stage `{stage}` at execution {step}")]
+    #[diagnostic(
+        code(dps::run::body),
+        help("what the agent learned up to this execution is kept; save it with `--memory-out`")
+    )]
+    Body {
+        stage: String,
+        step: u32,
+        #[source]
+        #[diagnostic_source]
+        source: BodyError,
+    },
+    #[error("interrupted in stage `{stage}` after execution {step}")]
+    #[diagnostic(
+        code(dps::run::interrupted),
+        help("the memory learned so far is kept and saved with `--memory-out`")
+    )]
+    Interrupted { stage: String, step: u32 },
+}
+
+/// Run every stage in order, handing each record to `sink` as soon as it exists (so a trace
+/// file is complete up to the last execution even when the run fails).
+pub fn run_stages(
+    stages: &[Stage],
+    agent: &mut Agent,
+    env: &mut dyn Environment,
+    options: &RunOptions,
+    sink: &mut dyn FnMut(&Record),
+) -> Result<(), RunError> {
+    let mut executed: u32 = 0;
+    for stage in stages {
+        run_stage(stage, agent, env, options, &mut executed, sink)?;
+    }
+    Ok(())
+}
+
+fn run_stage(
+    stage: &Stage,
+    agent: &mut Agent,
+    env: &mut dyn Environment,
+    options: &RunOptions,
+    executed: &mut u32,
+    sink: &mut dyn FnMut(&Record),
+) -> Result<(), RunError> {
+    let fail = |step: u32| {
+        let stage = stage.name.clone();
+        move |source| RunError::Body {
+            stage,
+            step,
+            source,
+        }
+    };
+    for op in &stage.on_start {
+        env.apply(op).map_err(fail(*executed))?;
+    }
+    let mut steps = 0u32;
+    let reason = loop {
+        if let Some(cond) = &stage.until
+            && env.holds(cond).map_err(fail(*executed))?
+        {
+            break EndReason::Condition;
+        }
+        if stage.limit.is_some_and(|limit| steps >= limit) {
+            break EndReason::Limit;
+        }
+        if options
+            .stop
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::SeqCst))
+        {
+            return Err(RunError::Interrupted {
+                stage: stage.name.clone(),
+                step: *executed,
+            });
+        }
+        let step = agent.step(env.body()).map_err(fail(*executed + 1))?;
+        *executed += 1;
+        steps += 1;
+        let record = step_record(&stage.name, *executed, &step, env.state(), options.candidates);
+        sink(&Record::Step(record));
+        for op in &stage.after_each {
+            env.apply(op).map_err(fail(*executed))?;
+        }
+    };
+    sink(&Record::StageEnd(StageEnd {
+        stage: stage.name.clone(),
+        steps,
+        reason,
+    }));
+    Ok(())
+}
+
+/// The trace record of one agent step.
+pub fn step_record(
+    stage: &str,
+    number: u32,
+    step: &Step,
+    world: BTreeMap<String, BTreeMap<String, serde_json::Value>>,
+    candidates: bool,
+) -> StepRecord {
+    StepRecord {
+        stage: stage.to_string(),
+        step: number,
+        kind: kind_name(step.kind).into(),
+        id: step.id.clone(),
+        actions: step.actions.iter().map(|a| a.to_string()).collect(),
+        mode: mode_name(step.mode).into(),
+        excitation: round(step.excitation),
+        success: step.success,
+        learned: step.learned.clone(),
+        world,
+        candidates: if candidates {
+            step.candidates
+                .iter()
+                .map(|c| CandidateRecord {
+                    id: c.id.clone(),
+                    kind: kind_name(c.kind).into(),
+                    actions: c.actions.clone(),
+                    excitation: round(c.excitation),
+                    similarity: round(c.similarity),
+                    novelty: round(c.novelty),
+                    habituation: round(c.habituation),
+                    lambda: round(c.lambda),
+                })
+                .collect()
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+/// Scores are printed to 12 significant decimals: enough to tell every tie the agent can tell
+/// (`TIE` is 1e-12), and stable across platforms' last-bit differences in `exp`/`cos`.
+fn round(x: f64) -> f64 {
+    (x * 1e12).round() / 1e12
+}
+
+fn kind_name(kind: crate::agent::StepKind) -> &'static str {
+    match kind {
+        crate::agent::StepKind::Schema => "schema",
+        crate::agent::StepKind::Chain => "chain",
+    }
+}
+
+fn mode_name(mode: crate::agent::Mode) -> &'static str {
+    match mode {
+        crate::agent::Mode::Single => "single",
+        crate::agent::Mode::Reflex => "reflex",
+        crate::agent::Mode::Motor => "motor",
+    }
+}
