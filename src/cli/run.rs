@@ -1,8 +1,210 @@
-//! `dps run`.
+//! `dps run`: the agent plays a scenario's experiment.
 
-use super::{CmdResult, Failure};
+use std::io::Write;
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
-pub fn run(args: &super::RunArgs) -> CmdResult {
-    let _ = args;
-    Err(Failure::Usage("`dps run` is not built yet".into()))
+use super::prepare::{self, Prepared};
+use super::{CmdResult, Failure, RunArgs};
+use crate::agent::Agent;
+use crate::experiment::run::{Environment, RunOptions, run_stages};
+use crate::experiment::trace::{EndReason, Record};
+use crate::output::plot;
+use crate::world::World;
+
+/// A file the run writes could not be written.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+#[error("cannot write `{path}`: {reason}")]
+#[diagnostic(code(dps::run::output), help("check that the folder exists and is writable"))]
+pub struct OutputError {
+    pub path: String,
+    pub reason: String,
+}
+
+impl OutputError {
+    pub fn new(path: &Path, reason: impl std::fmt::Display) -> Self {
+        OutputError {
+            path: path.display().to_string(),
+            reason: reason.to_string(),
+        }
+    }
+}
+
+pub fn run(args: &RunArgs) -> CmdResult {
+    let Prepared {
+        scenario,
+        config,
+        memory,
+    } = prepare::prepare(&args.file, &args.agent)?;
+    if let Some(name) = &args.hardware {
+        return super::serve::run_on_hardware(&scenario, config, memory, name, args);
+    }
+    let mut world = World::new(&scenario, args.agent.seed);
+    let spec = crate::body::Body::spec(&world).clone();
+    let mut agent = match memory {
+        Some(m) => Agent::with_memory(config, spec, m),
+        None => Agent::new(config, spec),
+    };
+    play(&scenario.stages, &mut agent, &mut world, args)
+}
+
+/// Run the stages on an environment and write everything the user asked for. Shared by the
+/// simulator and the hardware bodies.
+pub fn play(
+    stages: &[crate::model::Stage],
+    agent: &mut Agent,
+    env: &mut dyn Environment,
+    args: &RunArgs,
+) -> CmdResult {
+    let mut trace = match &args.trace {
+        Some(path) => Some((
+            path,
+            std::io::BufWriter::new(
+                std::fs::File::create(path).map_err(|e| OutputError::new(path, e))?,
+            ),
+        )),
+        None => None,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // A second handler cannot be installed (e.g. in tests running several runs); the run then
+    // simply cannot be interrupted between executions, which changes nothing else.
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    let options = RunOptions {
+        candidates: true,
+        stop: Some(stop),
+    };
+    let mut records: Vec<Record> = Vec::new();
+    let mut trace_error = None;
+    let mut out = std::io::stdout().lock();
+    if !args.quiet {
+        let _ = writeln!(
+            out,
+            "{:>5}  {:<12} {:<6} {:<5} {:<6} {:>10}  {:<3} {:<40} learned",
+            "step", "stage", "kind", "id", "mode", "excitation", "ok", "actions"
+        );
+    }
+    let result = run_stages(stages, agent, env, &options, &mut |r| {
+        if let Some((path, w)) = trace.as_mut()
+            && trace_error.is_none()
+        {
+            let line = serde_json::to_string(r).unwrap_or_default();
+            if let Err(e) = writeln!(w, "{line}").and_then(|_| w.flush()) {
+                trace_error = Some(OutputError::new(path, e));
+            }
+        }
+        if !args.quiet {
+            let _ = writeln!(out, "{}", human_line(r));
+        }
+        records.push(r.clone());
+    });
+    drop(out);
+    // Whatever happened, what was learned is saved first.
+    let mut failures: Vec<miette::Report> = Vec::new();
+    if let Some(path) = &args.memory_out
+        && let Err(e) = prepare::write_memory(path, agent.memory())
+    {
+        failures.push(e.into());
+    }
+    if let Some(e) = trace_error {
+        failures.push(e.into());
+    }
+    if let Some(path) = &args.plot {
+        let title = format!(
+            "{} — excitation per execution",
+            args.file.file_name().unwrap_or_default().to_string_lossy()
+        );
+        match plot::render_svg(&plot::run_chart(&records, &title)) {
+            Ok(svg) => {
+                if let Err(e) = std::fs::write(path, svg) {
+                    failures.push(OutputError::new(path, e).into());
+                }
+            }
+            Err(e) => failures.push(e.into()),
+        }
+    }
+    println!("{}", summary(agent, &records));
+    if let Err(e) = result {
+        failures.insert(0, e.into());
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::Diagnostics(failures))
+    }
+}
+
+fn human_line(r: &Record) -> String {
+    match r {
+        Record::Step(s) => format!(
+            "{:>5}  {:<12} {:<6} {:<5} {:<6} {:>10.4}  {:<3} {:<40} {}",
+            s.step,
+            s.stage,
+            s.kind,
+            s.id,
+            s.mode,
+            s.excitation,
+            if s.success { "yes" } else { "no" },
+            s.actions.join(" → "),
+            s.learned.join(",")
+        ),
+        Record::StageEnd(e) => format!(
+            "       stage `{}` ended after {} executions: {}",
+            e.stage,
+            e.steps,
+            match e.reason {
+                EndReason::Condition => "its condition holds",
+                EndReason::Limit => "its limit was reached",
+            }
+        ),
+    }
+}
+
+/// What was learned and how each stage ended.
+pub fn summary(agent: &Agent, records: &[Record]) -> String {
+    let g = agent.graph();
+    let learned = g.nodes.iter().filter(|n| !n.bootstrap).count();
+    let generalised = g.nodes.iter().filter(|n| n.generalised).count();
+    let motor = g.chains.iter().filter(|c| c.motor_program).count();
+    let mut s = format!(
+        "summary: {} schemas ({} bootstrap, {} learned, {} generalised), {} chains ({} motor programs)\n",
+        g.nodes.len(),
+        g.nodes.len() - learned,
+        learned,
+        generalised,
+        g.chains.len(),
+        motor
+    );
+    for r in records {
+        if let Record::StageEnd(e) = r {
+            s.push_str(&format!(
+                "  stage `{}`: {} executions, {}\n",
+                e.stage,
+                e.steps,
+                match e.reason {
+                    EndReason::Condition => "condition reached",
+                    EndReason::Limit => "limit reached",
+                }
+            ));
+        }
+    }
+    for c in &g.chains {
+        if c.activations > 0 {
+            let actions: Vec<&str> = c
+                .members
+                .iter()
+                .filter_map(|m| g.nodes.iter().find(|n| &n.id == m).map(|n| n.action.as_str()))
+                .collect();
+            s.push_str(&format!(
+                "  chain {} ({}): {}, {}/{} successes\n",
+                c.id,
+                if c.motor_program { "motor program" } else { "reflex" },
+                actions.join(" → "),
+                c.successes,
+                c.activations
+            ));
+        }
+    }
+    s.trim_end().to_string()
 }

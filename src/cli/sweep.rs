@@ -1,8 +1,275 @@
-//! `dps sweep`.
+//! `dps sweep`: one run per point of a weight grid, in parallel, to simulate different infants.
 
-use super::{CmdResult, Failure};
+use std::io::{IsTerminal, Write};
 
-pub fn run(args: &super::SweepArgs) -> CmdResult {
-    let _ = args;
-    Err(Failure::Usage("`dps sweep` is not built yet".into()))
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::prepare::{self, Prepared};
+use super::run::OutputError;
+use super::{CmdResult, Failure, SweepArgs};
+use crate::agent::Agent;
+use crate::agent::config::{AgentConfig, Weights};
+use crate::experiment::run::{RunOptions, run_stages};
+use crate::experiment::trace::{Record, StepRecord};
+use crate::experiment::weights;
+use crate::model::{EntityKind, Scenario};
+use crate::output::plot::{self, Chart, Series};
+use crate::world::World;
+
+/// One point of the sweep and what the agent did there.
+#[derive(Debug, Serialize)]
+pub struct PointResult {
+    pub weights: Weights,
+    pub steps: Vec<StepRecord>,
+}
+
+pub fn run(args: &SweepArgs) -> CmdResult {
+    let Prepared {
+        scenario,
+        config,
+        memory,
+    } = prepare::prepare(&args.file, &args.agent)?;
+    let mut axes = Vec::new();
+    for v in &args.vary {
+        axes.push(weights::parse_axis(v).map_err(|e| Failure::Usage(format!("--vary: {e}")))?);
+    }
+    let points = grid(&config.weights, &axes).map_err(|e| Failure::Usage(format!("--vary: {e}")))?;
+    let bar = if std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(points.len() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(bar)
+    } else {
+        None
+    };
+    let results: Vec<Result<PointResult, Failure>> = points
+        .par_iter()
+        .map(|w| {
+            let r = run_point(&scenario, &config, memory.clone(), *w, args);
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+            r
+        })
+        .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let results: Vec<PointResult> = results.into_iter().collect::<Result<_, _>>()?;
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        for r in &results {
+            let _ = writeln!(out, "{}", serde_json::to_string(r).unwrap_or_default());
+        }
+    } else {
+        let _ = write!(out, "{}", table(&scenario, &axes, &results));
+    }
+    if let Some(path) = &args.plot {
+        let chart = sweep_chart(&scenario, &axes, &results, &args.file);
+        let svg = plot::render_svg(&chart)?;
+        std::fs::write(path, svg).map_err(|e| OutputError::new(path, e))?;
+    }
+    Ok(())
+}
+
+/// Every combination of the axes' points, first axis slowest.
+fn grid(base: &Weights, axes: &[(String, Vec<f64>)]) -> Result<Vec<Weights>, weights::WeightError> {
+    let mut points = vec![*base];
+    for (name, values) in axes {
+        let mut next = Vec::new();
+        for p in &points {
+            for v in values {
+                let mut w = *p;
+                weights::set(&mut w, name, *v)?;
+                next.push(w);
+            }
+        }
+        points = next;
+    }
+    Ok(points)
+}
+
+fn run_point(
+    scenario: &Scenario,
+    config: &AgentConfig,
+    memory: Option<crate::agent::Memory>,
+    w: Weights,
+    args: &SweepArgs,
+) -> Result<PointResult, Failure> {
+    let mut config = config.clone();
+    config.weights = w;
+    let mut world = World::new(scenario, args.agent.seed);
+    let spec = crate::body::Body::spec(&world).clone();
+    let mut agent = match memory {
+        Some(m) => Agent::with_memory(config, spec, m),
+        None => Agent::new(config, spec),
+    };
+    let mut steps = Vec::new();
+    let options = RunOptions {
+        candidates: args.candidates || args.plot.is_some(),
+        stop: None,
+    };
+    run_stages(&scenario.stages, &mut agent, &mut world, &options, &mut |r| {
+        if let Record::Step(s) = r {
+            steps.push(s.clone());
+        }
+    })?;
+    if !args.candidates {
+        // Candidates were only kept for the plot.
+        let _ = &mut steps;
+    }
+    Ok(PointResult { weights: w, steps })
+}
+
+/// `reach 3 1` → `reach 3 1 (novel)`: the object found at the action's target cell, so a
+/// table says which object was chosen. Uses only the grid positions the language knows.
+fn annotate(scenario: &Scenario, step: &StepRecord, action: &str) -> String {
+    let args: Vec<i64> = action
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    if args.len() != 2 {
+        return action.to_string();
+    }
+    let bodies: Vec<&str> = scenario
+        .world
+        .entities
+        .iter()
+        .filter(|e| matches!(e.kind, EntityKind::Body))
+        .map(|e| e.name.as_str())
+        .collect();
+    let here: Vec<&str> = step
+        .world
+        .iter()
+        .filter(|(name, props)| {
+            !bodies.contains(&name.as_str())
+                && props.get("at").and_then(|v| v.as_array()).is_some_and(|a| {
+                    a.len() == 2
+                        && a[0].as_i64() == Some(args[0])
+                        && a[1].as_i64() == Some(args[1])
+                })
+        })
+        .map(|(name, _)| name.as_str())
+        .collect();
+    if here.is_empty() {
+        action.to_string()
+    } else {
+        format!("{action} ({})", here.join(", "))
+    }
+}
+
+fn describe(scenario: &Scenario, step: &StepRecord) -> String {
+    step.actions
+        .iter()
+        .map(|a| annotate(scenario, step, a))
+        .collect::<Vec<_>>()
+        .join(" → ")
+}
+
+fn table(scenario: &Scenario, axes: &[(String, Vec<f64>)], results: &[PointResult]) -> String {
+    let mut stages: Vec<String> = Vec::new();
+    for r in results {
+        for s in &r.steps {
+            if !stages.contains(&s.stage) {
+                stages.push(s.stage.clone());
+            }
+        }
+    }
+    let mut out = String::new();
+    for (name, _) in axes {
+        out.push_str(&format!("{name:>10}  "));
+    }
+    for s in &stages {
+        out.push_str(&format!("| {s} "));
+    }
+    out.push('\n');
+    for r in results {
+        for (name, _) in axes {
+            let v = match name.as_str() {
+                "similarity" => r.weights.similarity,
+                "novelty" => r.weights.novelty,
+                "object" => r.weights.object,
+                _ => r.weights.schema,
+            };
+            out.push_str(&format!("{:>10.2}  ", v));
+        }
+        for st in &stages {
+            let chosen: Vec<String> = r
+                .steps
+                .iter()
+                .filter(|s| &s.stage == st)
+                .map(|s| describe(scenario, s))
+                .collect();
+            out.push_str(&format!("| {} ", chosen.join(", ")));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The excitation of every candidate at the first execution of the last stage, across the
+/// first swept weight (Figures 5–7: familiar against novel).
+fn sweep_chart(
+    scenario: &Scenario,
+    axes: &[(String, Vec<f64>)],
+    results: &[PointResult],
+    file: &std::path::Path,
+) -> Chart {
+    let axis = axes.first().map(|a| a.0.as_str()).unwrap_or("similarity");
+    let mut series: std::collections::BTreeMap<String, Series> = Default::default();
+    let mut marks = Vec::new();
+    let last_stage = results
+        .first()
+        .and_then(|r| r.steps.last())
+        .map(|s| s.stage.clone());
+    for r in results {
+        let x = match axis {
+            "similarity" => r.weights.similarity,
+            "novelty" => r.weights.novelty,
+            "object" => r.weights.object,
+            _ => r.weights.schema,
+        };
+        let Some(step) = r.steps.iter().find(|s| Some(&s.stage) == last_stage.as_ref()) else {
+            continue;
+        };
+        for c in &step.candidates {
+            let label = c
+                .actions
+                .iter()
+                .map(|a| annotate(scenario, step, a))
+                .collect::<Vec<_>>()
+                .join(" → ");
+            let s = series.entry(label.clone()).or_insert_with(|| Series {
+                name: label,
+                dotted: c.kind == "chain",
+                highlighted: false,
+                points: Vec::new(),
+            });
+            s.points.push((x, c.excitation));
+            if c.id == step.id {
+                s.highlighted = true;
+            }
+        }
+        marks.push((x, step.excitation));
+    }
+    let step_size = axes
+        .first()
+        .and_then(|a| (a.1.len() > 1).then(|| a.1[1] - a.1[0]))
+        .unwrap_or(1.0);
+    Chart {
+        title: format!(
+            "{} — first execution of stage `{}` across {axis}",
+            file.file_name().unwrap_or_default().to_string_lossy(),
+            last_stage.unwrap_or_default()
+        ),
+        x_label: axis.to_string(),
+        y_label: "excitation".into(),
+        series: series.into_values().collect(),
+        marks,
+        gap: step_size * 1.5,
+    }
 }
