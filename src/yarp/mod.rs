@@ -1,1 +1,21 @@
-//! A YARP client (text carrier): name server, RPC ports, Bottles.
+//! YARP without the YARP library: the wire protocol, spoken directly.
+//!
+//! No YARP crate exists, and the iCub's modules only need a little of YARP: the name server
+//! ([`NameServer`]: where ports are), Bottles ([`Bottle`]: the messages), RPC calls and
+//! streamed messages over the text carrier ([`RpcClient`], [`Subscriber`]), and our own ports
+//! ([`Port`]) that answer the text and binary `tcp` carriers, so that `yarp rpc` and any YARP
+//! module can talk to `dps serve`. `docs/hardware.md` shows it at work;
+//! `/work/shared/reference/yarp-protocol.md` records the bytes as a real yarpserver sent them.
+
+pub mod bottle;
+pub mod client;
+pub mod error;
+pub mod name;
+pub mod server;
+mod wire;
+
+pub use bottle::{Bottle, BottleError, Value};
+pub use client::{RpcClient, Subscriber, Timeouts};
+pub use error::YarpError;
+pub use name::{Contact, NameServer};
+pub use server::{Handler, Port};

@@ -1,0 +1,425 @@
+//! Our own YARP ports: registered with the name server, answering Bottles over the text carrier
+//! and the binary `tcp` carrier (the one `yarp rpc` and every YARP writer use by default), and
+//! streaming what we write to readers (`r` connections, or ports we are asked to connect to).
+//!
+//! Binary framing (YARP's `AbstractCarrier` / `TcpCarrier`): the writer sends `YA e4 1e 00 00 RP`
+//! (`64` instead of `e4`: no acknowledgements), its name's length (i32 LE, counting a final
+//! NUL) and name; we answer `YA <u16 port> 00 00 RP`. Each message is `YA 0a 00 00 00 RP`, the
+//! index `[nblocks, 1, ff x 8]`, the block lengths, one reply length (0), then the blocks:
+//! the port command `len ~ d 00 01` and the Bottle. The reply is the bare Bottle, then the
+//! acknowledgement `YA 00 00 00 00 RP`.
+
+use std::collections::BTreeMap;
+use std::io::{self, Read, Write};
+use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use super::bottle::Bottle;
+use super::error::{YarpError, check_port_name};
+use super::name::NameServer;
+use super::wire::{LineConn, ReadFail};
+
+/// What a port does with a message: the reply, or `None` for a port that never replies.
+pub type Handler = Arc<dyn Fn(&Bottle) -> Option<Bottle> + Send + Sync>;
+
+/// The largest binary message accepted; bigger ones are taken for garbage.
+const MAX_MESSAGE: usize = 16 << 20;
+
+/// A port we own, registered with the name server until it is closed or dropped.
+pub struct Port {
+    shared: Arc<Shared>,
+    addr: SocketAddr,
+    accept: Option<JoinHandle<()>>,
+}
+
+struct Shared {
+    name: String,
+    handler: Option<Handler>,
+    stop: AtomicBool,
+    ns: NameServer,
+    /// Streams that receive what [`Port::write`] writes.
+    readers: Mutex<Vec<TcpStream>>,
+    /// Every connection still open, so that closing the port closes them too.
+    conns: Mutex<BTreeMap<u64, TcpStream>>,
+    next_conn: AtomicU64,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl Port {
+    /// Open `name` on `host` (an address of this machine other programs can reach; any free
+    /// socket port) and register it. With a handler it answers messages; without, it only
+    /// streams what is written to it.
+    pub fn open(
+        ns: &NameServer,
+        name: &str,
+        host: &str,
+        handler: Option<Handler>,
+    ) -> Result<Port, YarpError> {
+        check_port_name(name)?;
+        let serve_err = |reason: String| YarpError::Serve {
+            port: name.into(),
+            reason,
+        };
+        let listener = TcpListener::bind((host, 0))
+            .map_err(|e| serve_err(format!("cannot listen on {host}: {e}")))?;
+        let addr = listener
+            .local_addr()
+            .map_err(|e| serve_err(e.to_string()))?;
+        // a stale registration from a crashed run would hide ours
+        ns.register(name, host, addr.port())?;
+        let shared = Arc::new(Shared {
+            name: name.into(),
+            handler,
+            stop: AtomicBool::new(false),
+            ns: ns.clone(),
+            readers: Mutex::new(Vec::new()),
+            conns: Mutex::new(BTreeMap::new()),
+            next_conn: AtomicU64::new(0),
+        });
+        let s = shared.clone();
+        let accept = std::thread::Builder::new()
+            .name(format!("yarp {name}"))
+            .spawn(move || accept_loop(listener, s))
+            .map_err(|e| serve_err(e.to_string()))?;
+        Ok(Port {
+            shared,
+            addr,
+            accept: Some(accept),
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.shared.name
+    }
+
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// How many streams currently receive what this port writes.
+    pub fn reader_count(&self) -> usize {
+        lock(&self.shared.readers).len()
+    }
+
+    /// Send `msg` to every reader; readers whose connection failed are dropped.
+    pub fn write(&self, msg: &Bottle) {
+        let text = format!("D\r\n{msg}\r\n");
+        let mut readers = lock(&self.shared.readers);
+        readers.retain_mut(|r| r.write_all(text.as_bytes()).and_then(|_| r.flush()).is_ok());
+    }
+
+    /// Stop serving: unregister, close every connection, wait for the listener to end.
+    pub fn close(mut self) -> Result<(), YarpError> {
+        self.shutdown()
+    }
+
+    fn shutdown(&mut self) -> Result<(), YarpError> {
+        let Some(accept) = self.accept.take() else {
+            return Ok(());
+        };
+        self.shared.stop.store(true, Ordering::SeqCst);
+        let unregistered = self.shared.ns.unregister(&self.shared.name);
+        // wake the accept loop
+        let _ = TcpStream::connect_timeout(&self.addr, Duration::from_millis(500));
+        for c in std::mem::take(&mut *lock(&self.shared.conns)).into_values() {
+            let _ = c.shutdown(Shutdown::Both);
+        }
+        for c in lock(&self.shared.readers).drain(..) {
+            let _ = c.shutdown(Shutdown::Both);
+        }
+        let _ = accept.join();
+        unregistered
+    }
+}
+
+impl Drop for Port {
+    fn drop(&mut self) {
+        let _ = self.shutdown();
+    }
+}
+
+fn accept_loop(listener: TcpListener, shared: Arc<Shared>) {
+    for stream in listener.incoming() {
+        if shared.stop.load(Ordering::SeqCst) {
+            break;
+        }
+        let Ok(stream) = stream else { continue };
+        let id = shared.next_conn.fetch_add(1, Ordering::SeqCst);
+        if let Ok(c) = stream.try_clone() {
+            lock(&shared.conns).insert(id, c);
+        }
+        let s = shared.clone();
+        let _ = std::thread::Builder::new()
+            .name(format!("yarp {} conn", shared.name))
+            .spawn(move || {
+                let _ = serve_connection(stream, &s);
+                lock(&s.conns).remove(&id);
+            });
+    }
+}
+
+fn serve_connection(mut stream: TcpStream, shared: &Shared) -> io::Result<()> {
+    stream.set_nodelay(true)?;
+    // a client that connects and says nothing is not worth a thread forever
+    stream.set_read_timeout(Some(Duration::from_secs(30)))?;
+    let mut header = [0u8; 8];
+    stream.read_exact(&mut header)?;
+    stream.set_read_timeout(None)?;
+    match &header {
+        b"CONNECT " => serve_text(stream, shared, false),
+        b"CONNACK " => serve_text(stream, shared, true),
+        [b'Y', b'A', flags, 0x1e, 0, 0, b'R', b'P'] if flags & 0x7f == 0x64 => {
+            serve_binary(stream, shared, flags & 0x80 != 0)
+        }
+        _ => {
+            // not a carrier we speak
+            let _ = stream.shutdown(Shutdown::Both);
+            Ok(())
+        }
+    }
+}
+
+fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> {
+    let far = Instant::now() + Duration::from_secs(3600 * 24 * 365);
+    let mut conn = LineConn::from_stream(stream.try_clone()?)?;
+    let mut out = stream;
+    let closed = |f: ReadFail| match f {
+        ReadFail::Io(e) => e,
+        _ => io::Error::new(io::ErrorKind::UnexpectedEof, "closed"),
+    };
+    let from = conn.read_line(far).map_err(closed)?;
+    out.write_all(format!("Welcome {from}\r\n").as_bytes())?;
+    loop {
+        if shared.stop.load(Ordering::SeqCst) {
+            return Ok(());
+        }
+        let line = match conn.read_line(far) {
+            Ok(l) => l,
+            Err(_) => return Ok(()),
+        };
+        let mut reply = String::new();
+        match line.chars().next() {
+            Some(key @ ('d' | 'D')) => {
+                let mut text = conn.read_line(far).map_err(closed)?;
+                while Bottle::parse(&text).is_err_and(|e| e.reason.starts_with("unclosed")) {
+                    text.push('\n');
+                    text.push_str(&conn.read_line(far).map_err(closed)?);
+                }
+                let wants_reply = key == 'd' && line != "do";
+                match Bottle::parse(&text) {
+                    Ok(msg) => {
+                        if let Some(h) = &shared.handler {
+                            let answer = h(&msg);
+                            if wants_reply && let Some(a) = answer {
+                                reply = format!(
+                                    "{a}
+"
+                                );
+                            }
+                        }
+                    }
+                    Err(e) => {
+                        if wants_reply {
+                            reply = format!("[fail] \"cannot read the message: {}\"\r\n", e.reason);
+                        }
+                    }
+                }
+            }
+            Some('q') => {
+                if acks {
+                    out.write_all(b"<ACK>\r\n")?;
+                }
+                let _ = out.shutdown(Shutdown::Both);
+                return Ok(());
+            }
+            Some('r') => {
+                if acks {
+                    out.write_all(b"<ACK>\r\n")?;
+                }
+                lock(&shared.readers).push(out);
+                return Ok(());
+            }
+            Some('/') => {
+                reply = match connect_out(shared, &line) {
+                    Ok(()) => format!("Added connection from {} to {line}\r\n", shared.name),
+                    Err(e) => format!("Cannot connect to {line}: {e}\r\n"),
+                };
+            }
+            Some('*') => {
+                reply = format!(
+                    "This is {} at tcp://{}\r\nThere are {} outgoing connections\r\n*** end of message\r\n",
+                    shared.name,
+                    out.local_addr().map(|a| a.to_string()).unwrap_or_default(),
+                    lock(&shared.readers).len()
+                );
+            }
+            Some('?' | 'h') => {
+                reply = "This is a YARP port.  Here are the commands it responds to:\r\n\
+                         *       Gives a description of this port\r\n\
+                         d       Signals the beginning of input for the port's owner\r\n\
+                         q       Disconnects\r\n\
+                         r       Reverse connection type to be a reader\r\n\
+                         /port   Requests to send output to /port\r\n\
+                         ?       Gives this help\r\n"
+                    .into();
+            }
+            _ => {
+                reply = "Port command not understood.\r\nType d to send data to the port's owner.\r\nType ? for help.\r\n".into();
+            }
+        }
+        if acks {
+            reply.push_str("<ACK>\r\n");
+        }
+        out.write_all(reply.as_bytes())?;
+        out.flush()?;
+    }
+}
+
+/// Honour a `/port` command: stream what we write to that port, over the text carrier.
+fn connect_out(shared: &Shared, target: &str) -> Result<(), YarpError> {
+    let contact = shared.ns.query(target)?;
+    let addr = format!("{}:{}", contact.host, contact.port);
+    let unreachable = |e: io::Error| YarpError::PortUnreachable {
+        port: target.into(),
+        addr: addr.clone(),
+        reason: e.to_string(),
+    };
+    let sock: SocketAddr = addr.parse().map_err(|_| {
+        unreachable(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "not an address",
+        ))
+    })?;
+    let mut s = TcpStream::connect_timeout(&sock, Duration::from_secs(3)).map_err(unreachable)?;
+    s.write_all(format!("CONNECT {}\r\n", shared.name).as_bytes())
+        .map_err(unreachable)?;
+    // the far side greets us with `Welcome`; read it so that it never fills the buffer
+    let mut drain = s.try_clone().map_err(unreachable)?;
+    let _ = std::thread::Builder::new().spawn(move || {
+        let mut sink = [0u8; 256];
+        while matches!(drain.read(&mut sink), Ok(n) if n > 0) {}
+    });
+    lock(&shared.readers).push(s);
+    Ok(())
+}
+
+fn read_i32(s: &mut TcpStream) -> io::Result<i32> {
+    let mut b = [0u8; 4];
+    s.read_exact(&mut b)?;
+    Ok(i32::from_le_bytes(b))
+}
+
+fn garbage(what: &str) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidData, what.to_string())
+}
+
+fn serve_binary(mut stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> {
+    let len = read_i32(&mut stream)?;
+    if !(0..=1000).contains(&len) {
+        return Err(garbage("sender name length"));
+    }
+    let mut from = vec![0u8; len as usize];
+    stream.read_exact(&mut from)?;
+    let port = stream
+        .local_addr()
+        .map(|a| a.port())
+        .unwrap_or(0)
+        .to_le_bytes();
+    stream.write_all(&[b'Y', b'A', port[0], port[1], 0, 0, b'R', b'P'])?;
+    loop {
+        if shared.stop.load(Ordering::SeqCst) {
+            return Ok(());
+        }
+        let mut head = [0u8; 8];
+        match stream.read_exact(&mut head) {
+            Ok(()) => {}
+            Err(_) => return Ok(()),
+        }
+        if &head[..2] != b"YA"
+            || &head[6..] != b"RP"
+            || i32::from_le_bytes([head[2], head[3], head[4], head[5]]) != 10
+        {
+            return Err(garbage("message header"));
+        }
+        let mut index = [0u8; 10];
+        stream.read_exact(&mut index)?;
+        let (blocks, replies) = (index[0] as usize, index[1] as usize);
+        let mut total = 0usize;
+        for _ in 0..blocks + replies {
+            let n = read_i32(&mut stream)?;
+            if n < 0 {
+                return Err(garbage("block length"));
+            }
+            total += n as usize;
+        }
+        if total > MAX_MESSAGE {
+            return Err(garbage("message too long"));
+        }
+        let mut body = vec![0u8; total];
+        stream.read_exact(&mut body)?;
+        let (key, payload) = port_command(&body)?;
+        match key {
+            b'd' | b'D' => {
+                let answer = match Bottle::from_bytes(payload) {
+                    Ok((msg, _)) => shared.handler.as_ref().and_then(|h| h(&msg)),
+                    Err(e) => Some(Bottle::new(vec![
+                        super::Value::vocab("fail"),
+                        super::Value::str(format!("cannot read the message: {}", e.reason)),
+                    ])),
+                };
+                if key == b'd' {
+                    // the writer waits for a reply: an empty Bottle when we have nothing to say
+                    stream.write_all(&answer.unwrap_or_default().to_bytes())?;
+                }
+            }
+            b'q' => {
+                if acks {
+                    stream.write_all(b"YA\0\0\0\0RP")?;
+                }
+                return Ok(());
+            }
+            b'/' => {
+                let target = String::from_utf8_lossy(payload)
+                    .trim_end_matches('\0')
+                    .to_string();
+                let _ = connect_out(shared, &target);
+            }
+            _ => {}
+        }
+        if acks {
+            stream.write_all(b"YA\0\0\0\0RP")?;
+        }
+        stream.flush()?;
+    }
+}
+
+/// The port command at the start of a binary message: its key and what follows it.
+fn port_command(body: &[u8]) -> io::Result<(u8, &[u8])> {
+    if body.len() < 8 || body[4] != b'~' {
+        return Err(garbage("port command"));
+    }
+    let key = body[5];
+    if key != 0 {
+        return Ok((key, &body[8..]));
+    }
+    // a command given as text: `q`, `/port`, `d <envelope>` ...; the Bottle (if any) follows
+    let rest = &body[8..];
+    let end = rest.iter().position(|&b| b == 0).unwrap_or(rest.len());
+    let text = &rest[..end];
+    let after = if end < rest.len() {
+        &rest[end + 1..]
+    } else {
+        &[][..]
+    };
+    match text.first() {
+        Some(b'/') => Ok((b'/', text)),
+        Some(&k) => Ok((k, after)),
+        None => Ok((0, after)),
+    }
+}
