@@ -38,7 +38,10 @@ pub fn run(args: &RunArgs) -> CmdResult {
         memory,
     } = prepare::prepare(&args.file, &args.agent)?;
     if let Some(name) = &args.hardware {
-        return super::serve::run_on_hardware(&scenario, config, memory, name, args);
+        // Wired to `crate::hardware` when the iCub issue lands (see its closing note).
+        return Err(Failure::Usage(format!(
+            "--hardware `{name}`: running on a robot is not available in this build"
+        )));
     }
     let mut world = World::new(&scenario, args.agent.seed);
     let spec = crate::body::Body::spec(&world).clone();
