@@ -1,8 +1,23 @@
-//! `dps check`.
+//! `dps check`: parse and check scenario files, printing every problem found.
 
 use super::{CmdResult, Failure};
 
-pub fn run(args: &super::CheckArgs, _format: super::ErrorFormat) -> CmdResult {
-    let _ = args;
-    Err(Failure::Usage("`dps check` is not built yet".into()))
+/// Check each file; all problems of all files are reported together.
+pub fn run(args: &super::CheckArgs, format: super::ErrorFormat) -> CmdResult {
+    let mut reports: Vec<miette::Report> = Vec::new();
+    for file in &args.files {
+        match crate::model::load(file) {
+            Ok(_) => {
+                if format != super::ErrorFormat::Json {
+                    println!("{}: ok", file.display());
+                }
+            }
+            Err(d) => reports.extend(Vec::<miette::Report>::from(d)),
+        }
+    }
+    if reports.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::Diagnostics(reports))
+    }
 }

@@ -1,0 +1,280 @@
+//! Reading a scenario and its imports, in order, with import cycles reported step by step.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::syntax::{self, Diagnostics, FileId, Problem, Sources, Span, ast};
+
+use super::Scenario;
+
+pub enum Root<'a> {
+    Path(&'a Path),
+    Text(&'a str, &'a str),
+}
+
+/// Where a module comes from: a standard module or a file.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Key {
+    Std(String),
+    File(PathBuf),
+    Root,
+}
+
+/// Files bigger than this are refused unread (a scenario is a few kilobytes).
+const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
+struct Loader {
+    sources: Sources,
+    problems: Vec<Problem>,
+    /// Parsed modules in the order their items are checked: imports before importers.
+    ordered: Vec<(FileId, ast::File)>,
+    done: BTreeMap<Key, FileId>,
+    /// The chain of imports being loaded: (module, the `use` that led to it).
+    stack: Vec<(Key, Option<Span>)>,
+}
+
+pub fn load(root: Root) -> Result<Scenario, Diagnostics> {
+    let mut l = Loader {
+        sources: Sources::default(),
+        problems: Vec::new(),
+        ordered: Vec::new(),
+        done: BTreeMap::new(),
+        stack: Vec::new(),
+    };
+    let path = match root {
+        Root::Path(p) => {
+            match read(p) {
+                Ok(text) => {
+                    let key = Key::File(p.canonicalize().unwrap_or_else(|_| p.to_path_buf()));
+                    let id = l.sources.add(p.display().to_string(), text);
+                    l.module(
+                        key,
+                        id,
+                        p.parent().map(Path::to_path_buf).unwrap_or_default(),
+                        None,
+                    );
+                }
+                Err(p) => l.problems.push(p),
+            }
+            p.to_path_buf()
+        }
+        Root::Text(name, text) => {
+            let id = l.sources.add(name, text);
+            l.module(Key::Root, id, PathBuf::from("."), None);
+            PathBuf::from(name)
+        }
+    };
+    let mut problems = std::mem::take(&mut l.problems);
+    let version = l
+        .ordered
+        .last()
+        .and_then(|(_, f)| f.version.as_ref().map(|(v, _)| v.clone()));
+    let result = if problems.is_empty() {
+        super::check::check(&l.ordered, &l.sources)
+    } else {
+        Err(Vec::new())
+    };
+    match result {
+        Ok((world, agent, stages, hardware)) if problems.is_empty() => Ok(Scenario {
+            path,
+            sources: l.sources,
+            world,
+            agent,
+            stages,
+            hardware,
+            version,
+        }),
+        Ok(_) => Err(finish(problems, &l.sources)),
+        Err(more) => {
+            problems.extend(more);
+            Err(finish(problems, &l.sources))
+        }
+    }
+}
+
+fn finish(problems: Vec<Problem>, sources: &Sources) -> Diagnostics {
+    Diagnostics {
+        problems: problems.into_iter().map(|p| p.resolve(sources)).collect(),
+    }
+}
+
+/// Read a file as UTF-8 text, as a problem if it cannot be.
+fn read(path: &Path) -> Result<String, Problem> {
+    let shown = path.display().to_string();
+    let meta = std::fs::metadata(path).map_err(|e| {
+        Problem::new(
+            "dps::load::unreadable",
+            format!("cannot read `{shown}`: {}", io_words(&e)),
+        )
+        .help("check the path; relative paths are resolved from the current folder")
+    })?;
+    if meta.is_dir() {
+        return Err(Problem::new(
+            "dps::load::unreadable",
+            format!("`{shown}` is a folder, not a file"),
+        )
+        .help("name a `.dps` file"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(Problem::new(
+            "dps::load::too_big",
+            format!(
+                "`{shown}` is {} bytes, more than a scenario can be",
+                meta.len()
+            ),
+        )
+        .help(format!(
+            "scenario files are limited to {MAX_FILE_BYTES} bytes"
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(|e| {
+        Problem::new(
+            "dps::load::unreadable",
+            format!("cannot read `{shown}`: {}", io_words(&e)),
+        )
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        Problem::new(
+            "dps::parse::not_utf8",
+            format!("`{shown}` is not UTF-8 text (invalid byte at offset {at})"),
+        )
+        .help("scenario files must be UTF-8 text; is this the right file?")
+    })
+}
+
+fn io_words(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".into(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        _ => e.to_string().to_lowercase(),
+    }
+}
+
+impl Loader {
+    /// Parse a module, load its imports (depth first, in order), then queue it.
+    fn module(&mut self, key: Key, id: FileId, dir: PathBuf, via: Option<Span>) {
+        let text = match self.sources.get(id) {
+            Some(f) => f.text.clone(),
+            None => return,
+        };
+        let file = match syntax::parse_file(id, &text) {
+            Ok(f) => f,
+            Err(ps) => {
+                self.problems.extend(ps);
+                self.done.insert(key, id);
+                return;
+            }
+        };
+        if let Some((v, span)) = &file.version
+            && v != super::LANGUAGE_VERSION
+        {
+            self.problems.push(
+                Problem::at(
+                    "dps::parse::version",
+                    format!(
+                        "this is language version `{v}`, but dps understands version `{}`",
+                        super::LANGUAGE_VERSION
+                    ),
+                    *span,
+                    "unknown version",
+                )
+                .help(format!(
+                    "write `dps {}` or remove the header",
+                    super::LANGUAGE_VERSION
+                )),
+            );
+        }
+        self.stack.push((key.clone(), via));
+        for item in &file.items {
+            let ast::Item::Use(u) = item else { continue };
+            self.import(u, &dir);
+        }
+        self.stack.pop();
+        self.done.insert(key, id);
+        self.ordered.push((id, file));
+    }
+
+    fn import(&mut self, u: &ast::Use, dir: &Path) {
+        let (key, name) = match &u.target {
+            ast::UseTarget::Std(n) => (Key::Std(n.clone()), format!("std::{n}")),
+            ast::UseTarget::Path(p) => {
+                let full = dir.join(p);
+                let canon = full.canonicalize().unwrap_or_else(|_| full.clone());
+                (Key::File(canon), p.clone())
+            }
+        };
+        if let Some(pos) = self.stack.iter().position(|(k, _)| *k == key) {
+            // A cycle: show each `use` from the first module back to itself.
+            let mut p = Problem::at(
+                "dps::load::import_cycle",
+                format!("`{name}` imports itself through a cycle"),
+                u.span,
+                "this import closes the cycle",
+            )
+            .help("move what both modules need into a third module that both import");
+            for (_, via) in self.stack[pos + 1..].iter() {
+                if let Some(s) = via {
+                    p = p.with_related(Problem::at(
+                        "dps::load::import_cycle",
+                        "imported here, as a step of the cycle",
+                        *s,
+                        "step of the cycle",
+                    ));
+                }
+            }
+            self.problems.push(p);
+            return;
+        }
+        if self.done.contains_key(&key) {
+            return;
+        }
+        match &key {
+            Key::Std(n) => match super::stdlib::module(n) {
+                Some(text) => {
+                    let id = self.sources.add(format!("std::{n}"), text);
+                    self.module(key, id, PathBuf::from("."), Some(u.span));
+                }
+                None => {
+                    let names: Vec<&str> = super::stdlib::MODULES.iter().map(|(n, _)| *n).collect();
+                    let mut p = Problem::at(
+                        "dps::load::unknown_module",
+                        format!("there is no standard module `std::{n}`"),
+                        u.span,
+                        "unknown module",
+                    );
+                    p = match super::check::closest(n, names.iter().copied()) {
+                        Some(s) => p.help(format!("did you mean `std::{s}`?")),
+                        None => p.help(format!(
+                            "the standard modules are {}",
+                            names
+                                .iter()
+                                .map(|n| format!("`std::{n}`"))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )),
+                    };
+                    self.problems.push(p);
+                }
+            },
+            Key::File(path) => {
+                let shown = match &u.target {
+                    ast::UseTarget::Path(p) => dir.join(p),
+                    _ => path.clone(),
+                };
+                match read(&shown) {
+                    Ok(text) => {
+                        let id = self.sources.add(shown.display().to_string(), text);
+                        let sub = shown.parent().map(Path::to_path_buf).unwrap_or_default();
+                        self.module(key, id, sub, Some(u.span));
+                    }
+                    Err(mut p) => {
+                        p = p.label(u.span, "imported here");
+                        self.problems.push(p);
+                    }
+                }
+            }
+            Key::Root => {}
+        }
+    }
+}

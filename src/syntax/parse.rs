@@ -1,0 +1,1111 @@
+//! pest parse tree → AST.
+
+use pest::Parser;
+use pest::iterators::Pair;
+
+use super::ast::*;
+use super::problem::Problem;
+use super::source::{FileId, Span};
+
+#[derive(pest_derive::Parser)]
+#[grammar = "grammar/dps.pest"]
+struct DpsParser;
+
+/// Brackets nested deeper than this are refused before pest runs, so that no input can
+/// exhaust the stack of the recursive-descent parser.
+pub const MAX_NESTING: usize = 64;
+
+type P<'i> = Pair<'i, Rule>;
+
+struct Cx {
+    file: FileId,
+}
+
+impl Cx {
+    fn span(&self, p: &P) -> Span {
+        let s = p.as_span();
+        Span::new(self.file, s.start(), s.end())
+    }
+    fn ident(&self, p: P) -> Ident {
+        Ident {
+            name: p.as_str().to_string(),
+            span: self.span(&p),
+        }
+    }
+    fn text(&self, p: P) -> (String, Span) {
+        (p.as_str().to_string(), self.span(&p))
+    }
+}
+
+/// Parse one file; all syntax problems come back together (today pest stops at the first
+/// syntax error, so that is at most one, plus a nesting problem).
+pub fn parse_file(file: FileId, source: &str) -> Result<File, Vec<Problem>> {
+    if let Some(p) = nesting_problem(file, source) {
+        return Err(vec![p]);
+    }
+    pest::set_error_detail(true);
+    let mut pairs = match DpsParser::parse(Rule::file, source) {
+        Ok(p) => p,
+        Err(e) => return Err(vec![syntax_problem(file, source, e)]),
+    };
+    let cx = Cx { file };
+    let mut out = File::default();
+    let Some(root) = pairs.next() else {
+        return Ok(out);
+    };
+    for p in root.into_inner() {
+        match p.as_rule() {
+            Rule::header => {
+                if let Some(v) = p.into_inner().nth(1) {
+                    out.version = Some(cx.text(v));
+                }
+            }
+            Rule::EOI => {}
+            _ => out.items.push(item(&cx, p)),
+        }
+    }
+    Ok(out)
+}
+
+/// Parse a lone expression (the `{…}` holes of hardware command templates); `offset` is where
+/// the text starts in its file, so spans point into the file.
+pub fn parse_expr(file: FileId, text: &str, offset: usize) -> Result<Expr, Problem> {
+    let shift = |mut p: Problem| {
+        for (s, _) in p.labels.iter_mut() {
+            s.start += offset;
+            s.end += offset;
+        }
+        p
+    };
+    if let Some(p) = nesting_problem(file, text) {
+        return Err(shift(p));
+    }
+    pest::set_error_detail(true);
+    // A lone expression must use the whole text.
+    let padded = text.to_string();
+    match DpsParser::parse(Rule::expr, &padded) {
+        Ok(mut pairs) => {
+            let Some(p) = pairs.next() else {
+                return Err(shift(Problem::at(
+                    "dps::parse::syntax",
+                    "expected an expression",
+                    Span::new(file, 0, text.len()),
+                    "here",
+                )));
+            };
+            if p.as_span().end() != text.trim_end().len() {
+                let at = p.as_span().end();
+                return Err(shift(Problem::at(
+                    "dps::parse::syntax",
+                    "unexpected text after the expression",
+                    Span::new(file, at, text.len()),
+                    "not part of the expression",
+                )));
+            }
+            let cx = Cx { file };
+            let mut e = expr(&cx, p);
+            shift_expr(&mut e, offset);
+            Ok(e)
+        }
+        Err(e) => Err(shift(syntax_problem(file, text, e))),
+    }
+}
+
+fn shift_expr(e: &mut Expr, by: usize) {
+    e.span.start += by;
+    e.span.end += by;
+    match &mut e.kind {
+        ExprKind::Field(a, id) => {
+            shift_expr(a, by);
+            id.span.start += by;
+            id.span.end += by;
+        }
+        ExprKind::Call(id, args) => {
+            id.span.start += by;
+            id.span.end += by;
+            args.iter_mut().for_each(|a| shift_expr(a, by));
+        }
+        ExprKind::Tuple(args) => args.iter_mut().for_each(|a| shift_expr(a, by)),
+        ExprKind::Not(a) | ExprKind::Neg(a) => shift_expr(a, by),
+        ExprKind::Binary(_, a, b) => {
+            shift_expr(a, by);
+            shift_expr(b, by);
+        }
+        _ => {}
+    }
+}
+
+/// Brackets nested deeper than [`MAX_NESTING`] (comments and strings are skipped).
+fn nesting_problem(file: FileId, source: &str) -> Option<Problem> {
+    let bytes = source.as_bytes();
+    let mut depth = 0usize;
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i + 1 < bytes.len() && !(bytes[i] == b'*' && bytes[i + 1] == b'/') {
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
+                    if bytes[i] == b'\\' {
+                        i += 1;
+                    }
+                    i += 1;
+                }
+            }
+            b'(' | b'{' | b'[' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(
+                        Problem::at(
+                            "dps::parse::too_deep",
+                            format!("brackets are nested more than {MAX_NESTING} deep"),
+                            Span::new(file, i, i + 1),
+                            "this bracket is too deep",
+                        )
+                        .help("split the expression up; no scenario needs this much nesting"),
+                    );
+                }
+            }
+            b')' | b'}' | b']' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
+/// What a grammar rule is called in a message.
+fn rule_words(rule: Rule) -> Option<&'static str> {
+    Some(match rule {
+        Rule::ident => "a name",
+        Rule::word => "a name",
+        Rule::name => "a name",
+        Rule::number => "a number",
+        Rule::signed => "a number",
+        Rule::string => "a string",
+        Rule::boolean => "`true` or `false`",
+        Rule::expr
+        | Rule::or_expr
+        | Rule::and_expr
+        | Rule::not_expr
+        | Rule::cmp_expr
+        | Rule::sum
+        | Rule::product
+        | Rule::unary
+        | Rule::postfix => "an expression",
+        Rule::literal => "a value",
+        Rule::EOI => "end of file",
+        Rule::cmp_op => "a comparison",
+        Rule::add_op | Rule::mul_op => "an operator",
+        Rule::prop_type | Rule::param_type => "a type",
+        Rule::std_module => "`std::` and a module name",
+        Rule::range => "a range like `0..4`",
+        Rule::position_lit => "a position like `(1, 3)`",
+        _ => return None,
+    })
+}
+
+fn syntax_problem(file: FileId, source: &str, e: pest::error::Error<Rule>) -> Problem {
+    use pest::error::{ErrorVariant, InputLocation};
+    let pos = match e.location {
+        InputLocation::Pos(p) => p,
+        InputLocation::Span((s, _)) => s,
+    };
+    let mut expected: Vec<String> = Vec::new();
+    if let Some(attempts) = e.parse_attempts() {
+        for t in attempts.expected_tokens() {
+            let token = t.to_string();
+            // Character ranges and built-in rules say nothing a user can act on.
+            let spelled = !token.is_empty()
+                && token != "BUILTIN_RULE"
+                && !(token.len() > 2 && token.contains(".."))
+                && token.trim() == token;
+            if spelled {
+                expected.push(format!("`{token}`"));
+            }
+        }
+    }
+    if let ErrorVariant::ParsingError { positives, .. } = &e.variant {
+        for r in positives {
+            if let Some(w) = rule_words(*r) {
+                expected.push(w.to_string());
+            }
+        }
+    }
+    if let ErrorVariant::CustomError { message } = &e.variant {
+        return Problem::at(
+            "dps::parse::syntax",
+            format!("the parser gave up: {message}"),
+            Span::new(file, pos, pos),
+            "here",
+        )
+        .help("simplify this part of the file");
+    }
+    expected.sort();
+    expected.dedup();
+    // Keywords are not "names": drop the duplicate of a name the user could mean.
+    let found_end = source[pos..]
+        .char_indices()
+        .find(|(_, c)| c.is_whitespace())
+        .map(|(i, _)| pos + i)
+        .unwrap_or(source.len());
+    let found = &source[pos..found_end.min(pos + 20).max(pos)];
+    let found_end = pos + found.len();
+    let what = if pos >= source.len() {
+        "the end of the file".to_string()
+    } else {
+        let shown: String = found.chars().take(20).collect();
+        format!("`{shown}`")
+    };
+    let list = match expected.len() {
+        0 => "something else".to_string(),
+        1 => expected[0].clone(),
+        n => format!("{} or {}", expected[..n - 1].join(", "), expected[n - 1]),
+    };
+    Problem::at(
+        "dps::parse::syntax",
+        format!("unexpected {what}"),
+        Span::new(file, pos, found_end.max(pos)),
+        format!("expected {list}"),
+    )
+    .help(format!("write {list} here"))
+}
+
+fn item(cx: &Cx, p: P) -> Item {
+    let span = cx.span(&p);
+    match p.as_rule() {
+        Rule::use_decl => {
+            let target = p.into_inner().nth(1).map(|t| match t.as_rule() {
+                Rule::std_module => UseTarget::Std(
+                    t.into_inner()
+                        .next()
+                        .map(|n| n.as_str().to_string())
+                        .unwrap_or_default(),
+                ),
+                _ => UseTarget::Path(string(t).0),
+            });
+            Item::Use(Use {
+                target: target.unwrap_or(UseTarget::Std(String::new())),
+                span,
+            })
+        }
+        Rule::grid_decl => {
+            let mut it = p.into_inner().skip(1);
+            let w = it.next().map(|x| cx.text(x)).unwrap_or_default();
+            let h = it.next().map(|x| cx.text(x)).unwrap_or_default();
+            Item::Grid(Grid {
+                width: w,
+                height: h,
+                span,
+            })
+        }
+        Rule::property_decl => {
+            let mut it = p.into_inner().skip(1);
+            let name = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let tp = it.next();
+            let ty_span = tp.as_ref().map(|t| cx.span(t)).unwrap_or(span);
+            let ty = tp.map(|t| type_expr(cx, t)).unwrap_or(TypeExpr::Symbol);
+            let default = it.next().map(|l| literal(cx, l));
+            Item::Property(PropertyDecl {
+                name,
+                ty,
+                ty_span,
+                default,
+                span,
+            })
+        }
+        Rule::body_decl | Rule::object_decl => Item::Entity(entity(cx, p)),
+        Rule::sensor_decl => {
+            let mut it = p.into_inner().skip(1);
+            let name = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let mut cond = Vec::new();
+            let mut fields = Vec::new();
+            for q in it {
+                match q.as_rule() {
+                    Rule::cond => cond = clauses(cx, q),
+                    Rule::field => fields.push(field(cx, q)),
+                    _ => {}
+                }
+            }
+            Item::Sensor(SensorDecl {
+                name,
+                cond,
+                fields,
+                span,
+            })
+        }
+        Rule::action_decl => {
+            let mut it = p.into_inner().skip(1);
+            let name = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let params = it
+                .filter(|q| q.as_rule() == Rule::param)
+                .map(|q| {
+                    let mut pi = q.into_inner();
+                    let name = pi
+                        .next()
+                        .map(|x| cx.ident(x))
+                        .unwrap_or_else(|| empty_ident(span));
+                    let t = pi.next();
+                    let ty_span = t.as_ref().map(|t| cx.span(t)).unwrap_or(span);
+                    let ty = t.map(|t| type_expr(cx, t)).unwrap_or(TypeExpr::Symbol);
+                    Param { name, ty, ty_span }
+                })
+                .collect();
+            Item::Action(ActionDecl { name, params, span })
+        }
+        Rule::rule_decl => {
+            let mut name = None;
+            let mut action = None;
+            let mut cond = Vec::new();
+            let mut effects = Vec::new();
+            for q in p.into_inner() {
+                match q.as_rule() {
+                    Rule::ident if name.is_none() => name = Some(cx.ident(q)),
+                    Rule::ident => action = Some(cx.ident(q)),
+                    Rule::cond => cond = clauses(cx, q),
+                    Rule::effect => {
+                        if let Some(e) = q.into_inner().next() {
+                            effects.push(effect(cx, e));
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            Item::Rule(RuleDecl {
+                name: name.unwrap_or_else(|| empty_ident(span)),
+                action: action.unwrap_or_else(|| empty_ident(span)),
+                cond,
+                effects,
+                span,
+            })
+        }
+        Rule::agent_block => Item::Agent(AgentBlock {
+            items: p
+                .into_inner()
+                .skip(1)
+                .filter_map(|q| agent_item(cx, q))
+                .collect(),
+            span,
+        }),
+        Rule::experiment_block => {
+            let mut entries = Vec::new();
+            for q in p.into_inner().skip(1) {
+                match q.as_rule() {
+                    Rule::world_reset => entries.push(ExperimentEntry::Reset(cx.span(&q))),
+                    Rule::stage => entries.push(ExperimentEntry::Stage(stage(cx, q))),
+                    _ => {}
+                }
+            }
+            Item::Experiment(ExperimentBlock { entries, span })
+        }
+        Rule::hardware_block => {
+            let mut it = p.into_inner().skip(1);
+            let name = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let items = it.filter_map(|q| hw_item(cx, q)).collect();
+            Item::Hardware(HardwareBlock { name, items, span })
+        }
+        _ => Item::Use(Use {
+            target: UseTarget::Std(String::new()),
+            span,
+        }),
+    }
+}
+
+fn empty_ident(span: Span) -> Ident {
+    Ident {
+        name: String::new(),
+        span,
+    }
+}
+
+fn string(p: P) -> (String, Span) {
+    let body = p.clone().into_inner().next();
+    let raw = body.as_ref().map(|b| b.as_str()).unwrap_or("");
+    let mut out = String::new();
+    let mut chars = raw.chars();
+    while let Some(c) = chars.next() {
+        if c == '\\' {
+            match chars.next() {
+                Some('n') => out.push('\n'),
+                Some('t') => out.push('\t'),
+                Some(o) => out.push(o),
+                None => {}
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    let s = body.map(|b| b.as_span()).unwrap_or(p.as_span());
+    (out, Span::new(FileId(0), s.start(), s.end()))
+}
+
+fn string_in(cx: &Cx, p: P) -> (String, Span) {
+    let (s, mut sp) = string(p);
+    sp.file = cx.file;
+    (s, sp)
+}
+
+fn type_expr(cx: &Cx, p: P) -> TypeExpr {
+    let Some(t) = p.into_inner().next() else {
+        return TypeExpr::Symbol;
+    };
+    match t.as_rule() {
+        Rule::type_symbol => TypeExpr::Symbol,
+        Rule::type_bool => TypeExpr::Bool,
+        Rule::type_position => TypeExpr::Position,
+        Rule::type_column => TypeExpr::Column,
+        Rule::type_row => TypeExpr::Row,
+        Rule::type_int => TypeExpr::Int(t.into_inner().next().map(|r| range(cx, r))),
+        Rule::type_float => TypeExpr::Float(t.into_inner().next().map(|r| range(cx, r))),
+        Rule::type_symbol_choice => TypeExpr::Choice(t.into_inner().map(|i| cx.ident(i)).collect()),
+        _ => TypeExpr::Symbol,
+    }
+}
+
+fn range(cx: &Cx, p: P) -> RangeLit {
+    let span = cx.span(&p);
+    let mut it = p.into_inner();
+    let min = it.next().map(|x| cx.text(x)).unwrap_or_default();
+    let max = it.next().map(|x| cx.text(x)).unwrap_or_default();
+    RangeLit { min, max, span }
+}
+
+fn literal(cx: &Cx, p: P) -> Literal {
+    let span = cx.span(&p);
+    let Some(v) = p.into_inner().next() else {
+        return Literal {
+            kind: LiteralKind::Symbol(String::new()),
+            span,
+        };
+    };
+    let kind = match v.as_rule() {
+        Rule::position_lit => {
+            let mut it = v.into_inner();
+            let x = it.next().map(|x| cx.text(x)).unwrap_or_default();
+            let y = it.next().map(|x| cx.text(x)).unwrap_or_default();
+            LiteralKind::Position(x, y)
+        }
+        Rule::boolean => LiteralKind::Bool(v.as_str() == "true"),
+        Rule::signed => LiteralKind::Number(v.as_str().to_string()),
+        _ => LiteralKind::Symbol(v.as_str().to_string()),
+    };
+    Literal { kind, span }
+}
+
+fn entity(cx: &Cx, p: P) -> EntityDecl {
+    let span = cx.span(&p);
+    let kind = if p.as_rule() == Rule::body_decl {
+        EntityKind::Body
+    } else {
+        EntityKind::Object
+    };
+    let mut name = empty_ident(span);
+    let mut props = Vec::new();
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::ident => name = cx.ident(q),
+            Rule::props => {
+                for pi in q.into_inner() {
+                    let mut it = pi.into_inner();
+                    let n = it
+                        .next()
+                        .map(|x| cx.ident(x))
+                        .unwrap_or_else(|| empty_ident(span));
+                    if let Some(l) = it.next() {
+                        props.push(PropInit {
+                            name: n,
+                            value: literal(cx, l),
+                        });
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    EntityDecl {
+        kind,
+        name,
+        props,
+        span,
+    }
+}
+
+fn field(cx: &Cx, p: P) -> Field {
+    let span = cx.span(&p);
+    let mut name = empty_ident(span);
+    let mut value = None;
+    let mut rng = None;
+    let mut noise = None;
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::word => name = cx.ident(q),
+            Rule::expr => value = Some(expr(cx, q)),
+            Rule::range => rng = Some(range(cx, q)),
+            Rule::number => noise = Some(cx.text(q)),
+            _ => {}
+        }
+    }
+    Field {
+        name,
+        value: value.unwrap_or(Expr {
+            kind: ExprKind::Bool(false),
+            span,
+        }),
+        range: rng,
+        noise,
+    }
+}
+
+fn entity_kind(p: &P) -> EntityKind {
+    if p.as_str().starts_with("body") {
+        EntityKind::Body
+    } else {
+        EntityKind::Object
+    }
+}
+
+fn clauses(cx: &Cx, p: P) -> Vec<Clause> {
+    p.into_inner()
+        .map(|c| {
+            let span = cx.span(&c);
+            match c.as_rule() {
+                Rule::binder => {
+                    let mut top = false;
+                    let mut kind = EntityKind::Object;
+                    let mut var = empty_ident(span);
+                    let mut at = None;
+                    for q in c.into_inner() {
+                        match q.as_rule() {
+                            Rule::kw_top => top = true,
+                            Rule::entity_kind => kind = entity_kind(&q),
+                            Rule::ident => var = cx.ident(q),
+                            Rule::expr => at = Some(expr(cx, q)),
+                            _ => {}
+                        }
+                    }
+                    Clause::Bind {
+                        top,
+                        kind,
+                        var,
+                        at,
+                        span,
+                    }
+                }
+                Rule::absence => {
+                    let mut kind = EntityKind::Object;
+                    let mut var = empty_ident(span);
+                    let mut at = None;
+                    let mut filter = None;
+                    let mut after_where = false;
+                    for q in c.into_inner() {
+                        match q.as_rule() {
+                            Rule::entity_kind => kind = entity_kind(&q),
+                            Rule::ident => var = cx.ident(q),
+                            Rule::kw_where => after_where = true,
+                            Rule::expr if after_where => filter = Some(expr(cx, q)),
+                            Rule::expr => at = Some(expr(cx, q)),
+                            _ => {}
+                        }
+                    }
+                    Clause::Absent {
+                        kind,
+                        var,
+                        at,
+                        filter,
+                        span,
+                    }
+                }
+                _ => Clause::Test(expr(cx, c)),
+            }
+        })
+        .collect()
+}
+
+fn effect(cx: &Cx, p: P) -> Effect {
+    let span = cx.span(&p);
+    match p.as_rule() {
+        Rule::set_effect => {
+            let mut it = p.into_inner().skip(1);
+            let target = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let prop = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let value = it.next().map(|x| expr(cx, x)).unwrap_or(Expr {
+                kind: ExprKind::Bool(false),
+                span,
+            });
+            Effect::Set {
+                target,
+                prop,
+                value,
+                span,
+            }
+        }
+        Rule::remove_effect => Effect::Remove {
+            target: p
+                .into_inner()
+                .nth(1)
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span)),
+            span,
+        },
+        _ => {
+            let mut it = p.into_inner().skip(1);
+            let sensor = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let fields = it.map(|f| field(cx, f)).collect();
+            Effect::Emit {
+                sensor,
+                fields,
+                span,
+            }
+        }
+    }
+}
+
+fn binop(s: &str) -> BinOp {
+    match s {
+        "or" => BinOp::Or,
+        "and" => BinOp::And,
+        "==" => BinOp::Eq,
+        "!=" => BinOp::Ne,
+        "<" => BinOp::Lt,
+        "<=" => BinOp::Le,
+        ">" => BinOp::Gt,
+        ">=" => BinOp::Ge,
+        "+" => BinOp::Add,
+        "-" => BinOp::Sub,
+        "*" => BinOp::Mul,
+        _ => BinOp::Div,
+    }
+}
+
+fn expr(cx: &Cx, p: P) -> Expr {
+    let span = cx.span(&p);
+    match p.as_rule() {
+        Rule::expr => match p.into_inner().next() {
+            Some(q) => expr(cx, q),
+            None => Expr {
+                kind: ExprKind::Bool(false),
+                span,
+            },
+        },
+        Rule::or_expr | Rule::and_expr | Rule::cmp_expr | Rule::sum | Rule::product => {
+            let mut it = p.into_inner();
+            let Some(first) = it.next() else {
+                return Expr {
+                    kind: ExprKind::Bool(false),
+                    span,
+                };
+            };
+            let mut acc = expr(cx, first);
+            let mut pending: Option<BinOp> = None;
+            for q in it {
+                match q.as_rule() {
+                    Rule::kw_or | Rule::kw_and | Rule::cmp_op | Rule::add_op | Rule::mul_op => {
+                        pending = Some(binop(q.as_str()))
+                    }
+                    _ => {
+                        let rhs = expr(cx, q);
+                        let op = pending.take().unwrap_or(BinOp::And);
+                        let sp = acc.span.to(rhs.span);
+                        acc = Expr {
+                            kind: ExprKind::Binary(op, Box::new(acc), Box::new(rhs)),
+                            span: sp,
+                        };
+                    }
+                }
+            }
+            acc
+        }
+        Rule::not_expr => {
+            let parts: Vec<P> = p.into_inner().collect();
+            let nots = parts.iter().filter(|q| q.as_rule() == Rule::not_op).count();
+            let mut inner = match parts.into_iter().find(|q| q.as_rule() != Rule::not_op) {
+                Some(q) => expr(cx, q),
+                None => Expr {
+                    kind: ExprKind::Bool(false),
+                    span,
+                },
+            };
+            // `not not e` is `e`: only the parity matters, so no deep nesting is built.
+            if nots % 2 == 1 {
+                inner = Expr {
+                    kind: ExprKind::Not(Box::new(inner)),
+                    span,
+                };
+            }
+            inner
+        }
+        Rule::unary => {
+            let parts: Vec<P> = p.into_inner().collect();
+            let negs = parts.iter().filter(|q| q.as_rule() == Rule::neg).count();
+            let mut inner = match parts.into_iter().find(|q| q.as_rule() != Rule::neg) {
+                Some(q) => expr(cx, q),
+                None => Expr {
+                    kind: ExprKind::Bool(false),
+                    span,
+                },
+            };
+            if negs % 2 == 1 {
+                inner = Expr {
+                    kind: ExprKind::Neg(Box::new(inner)),
+                    span,
+                };
+            }
+            inner
+        }
+        Rule::postfix => {
+            let mut it = p.into_inner();
+            let Some(first) = it.next() else {
+                return Expr {
+                    kind: ExprKind::Bool(false),
+                    span,
+                };
+            };
+            let mut acc = expr(cx, first);
+            for w in it {
+                let id = cx.ident(w);
+                let sp = acc.span.to(id.span);
+                acc = Expr {
+                    kind: ExprKind::Field(Box::new(acc), id),
+                    span: sp,
+                };
+            }
+            acc
+        }
+        Rule::number => Expr {
+            kind: ExprKind::Number(p.as_str().to_string()),
+            span,
+        },
+        Rule::boolean => Expr {
+            kind: ExprKind::Bool(p.as_str() == "true"),
+            span,
+        },
+        Rule::ident => Expr {
+            kind: ExprKind::Name(p.as_str().to_string()),
+            span,
+        },
+        Rule::call => {
+            let mut it = p.into_inner();
+            let name = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let args = it.map(|a| expr(cx, a)).collect();
+            Expr {
+                kind: ExprKind::Call(name, args),
+                span,
+            }
+        }
+        Rule::tuple => {
+            let mut args: Vec<Expr> = p.into_inner().map(|a| expr(cx, a)).collect();
+            if args.len() == 1 {
+                let mut e = args.remove(0);
+                e.span = span;
+                e
+            } else {
+                Expr {
+                    kind: ExprKind::Tuple(args),
+                    span,
+                }
+            }
+        }
+        _ => Expr {
+            kind: ExprKind::Bool(false),
+            span,
+        },
+    }
+}
+
+fn agent_item(cx: &Cx, p: P) -> Option<AgentItem> {
+    let span = cx.span(&p);
+    Some(match p.as_rule() {
+        Rule::weights => AgentItem::Weights(
+            p.into_inner()
+                .map(|w| {
+                    let mut it = w.into_inner();
+                    let n = it
+                        .next()
+                        .map(|x| cx.ident(x))
+                        .unwrap_or_else(|| empty_ident(span));
+                    let v = it.next().map(|x| cx.text(x)).unwrap_or_default();
+                    (n, v)
+                })
+                .collect(),
+            span,
+        ),
+        Rule::excitation => AgentItem::Excitation(p.into_inner().next().map(|x| cx.ident(x))?),
+        Rule::chain_limit => AgentItem::ChainLimit(p.into_inner().next().map(|x| cx.text(x))?),
+        Rule::motor_program => {
+            let nums: Vec<_> = p
+                .into_inner()
+                .filter(|q| q.as_rule() == Rule::signed)
+                .map(|x| cx.text(x))
+                .collect();
+            AgentItem::MotorProgram {
+                successes: nums.first().cloned()?,
+                percent: nums.get(1).cloned()?,
+                span,
+            }
+        }
+        Rule::tolerance => {
+            let mut it = p.into_inner();
+            let value = it.next().map(|x| cx.text(x))?;
+            AgentItem::Tolerance {
+                value,
+                percent: it.next().is_some(),
+            }
+        }
+        Rule::bootstrap => {
+            let mut action = empty_ident(span);
+            let mut args = Vec::new();
+            let mut generators = Vec::new();
+            let mut expect = Vec::new();
+            for q in p.into_inner() {
+                match q.as_rule() {
+                    Rule::ident => action = cx.ident(q),
+                    Rule::call_args => args = q.into_inner().map(|a| expr(cx, a)).collect(),
+                    Rule::generator => {
+                        if let Some(g) = q.into_inner().next() {
+                            let gs = cx.span(&g);
+                            if g.as_rule() == Rule::cell_gen {
+                                let mut it = g.into_inner().skip(1);
+                                let a = it
+                                    .next()
+                                    .map(|x| cx.ident(x))
+                                    .unwrap_or_else(|| empty_ident(gs));
+                                let b = it
+                                    .next()
+                                    .map(|x| cx.ident(x))
+                                    .unwrap_or_else(|| empty_ident(gs));
+                                generators.push(Generator::Cell(a, b, gs));
+                            } else {
+                                let mut it = g.into_inner();
+                                let a = it
+                                    .next()
+                                    .map(|x| cx.ident(x))
+                                    .unwrap_or_else(|| empty_ident(gs));
+                                let r = it.nth(1).map(|r| range(cx, r));
+                                if let Some(r) = r {
+                                    generators.push(Generator::Range(a, r));
+                                }
+                            }
+                        }
+                    }
+                    Rule::pattern => {
+                        let ps = cx.span(&q);
+                        let mut it = q.into_inner();
+                        let sensor = it
+                            .next()
+                            .map(|x| cx.ident(x))
+                            .unwrap_or_else(|| empty_ident(ps));
+                        let fields = it
+                            .map(|f| {
+                                let mut fi = f.into_inner();
+                                let n = fi
+                                    .next()
+                                    .map(|x| cx.ident(x))
+                                    .unwrap_or_else(|| empty_ident(ps));
+                                let e = fi.next().map(|x| expr(cx, x)).unwrap_or(Expr {
+                                    kind: ExprKind::Bool(false),
+                                    span: ps,
+                                });
+                                (n, e)
+                            })
+                            .collect();
+                        expect.push(Pattern {
+                            sensor,
+                            fields,
+                            span: ps,
+                        });
+                    }
+                    _ => {}
+                }
+            }
+            AgentItem::Bootstrap(BootstrapDecl {
+                action,
+                args,
+                generators,
+                expect,
+                span,
+            })
+        }
+        _ => return None,
+    })
+}
+
+fn stage(cx: &Cx, p: P) -> StageDecl {
+    let span = cx.span(&p);
+    let mut it = p.into_inner().skip(1);
+    let name = it
+        .next()
+        .map(|x| cx.ident(x))
+        .unwrap_or_else(|| empty_ident(span));
+    let mut items = Vec::new();
+    for q in it {
+        let qs = cx.span(&q);
+        match q.as_rule() {
+            Rule::run_for => {
+                if let Some(n) = q.into_inner().nth(1) {
+                    items.push(StageItem::Run(cx.text(n), qs));
+                }
+            }
+            Rule::at_most => {
+                if let Some(n) = q.into_inner().nth(2) {
+                    items.push(StageItem::AtMost(cx.text(n), qs));
+                }
+            }
+            Rule::until => {
+                if let Some(e) = q.into_inner().nth(1) {
+                    items.push(StageItem::Until(expr(cx, e), qs));
+                }
+            }
+            Rule::after_each => {
+                let ops = q.into_inner().filter_map(|o| stage_op(cx, o)).collect();
+                items.push(StageItem::AfterEach(ops, qs));
+            }
+            _ => {
+                if let Some(op) = stage_op(cx, q) {
+                    items.push(StageItem::Op(op));
+                }
+            }
+        }
+    }
+    StageDecl { name, items, span }
+}
+
+fn stage_op(cx: &Cx, p: P) -> Option<StageOpDecl> {
+    let span = cx.span(&p);
+    Some(match p.as_rule() {
+        Rule::add_op_stage => {
+            let mut name = empty_ident(span);
+            let mut props = Vec::new();
+            for q in p.into_inner() {
+                match q.as_rule() {
+                    Rule::ident => name = cx.ident(q),
+                    Rule::props => {
+                        for pi in q.into_inner() {
+                            let mut it = pi.into_inner();
+                            let n = it
+                                .next()
+                                .map(|x| cx.ident(x))
+                                .unwrap_or_else(|| empty_ident(span));
+                            if let Some(l) = it.next() {
+                                props.push(PropInit {
+                                    name: n,
+                                    value: literal(cx, l),
+                                });
+                            }
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            StageOpDecl::Add(EntityDecl {
+                kind: EntityKind::Object,
+                name,
+                props,
+                span,
+            })
+        }
+        Rule::remove_op => StageOpDecl::Remove(p.into_inner().nth(1).map(|x| cx.ident(x))?, span),
+        Rule::reset_op => StageOpDecl::Reset(p.into_inner().nth(1).map(|x| cx.ident(x)), span),
+        _ => return None,
+    })
+}
+
+fn hw_item(cx: &Cx, p: P) -> Option<HwItem> {
+    let span = cx.span(&p);
+    Some(match p.as_rule() {
+        Rule::hw_port => {
+            let mut it = p.into_inner();
+            let role = it.next().map(|x| cx.ident(x))?;
+            let port = it.next().map(|x| string_in(cx, x))?;
+            HwItem::Port { role, port, span }
+        }
+        Rule::hw_reply => {
+            let mut it = p.into_inner();
+            let kind = it.next().map(|x| cx.ident(x))?;
+            let text = it.next().map(|x| string_in(cx, x))?;
+            HwItem::Reply { kind, text, span }
+        }
+        Rule::hw_timeout => HwItem::Timeout(p.into_inner().next().map(|x| cx.text(x))?, span),
+        Rule::hw_action => {
+            let mut it = p.into_inner().skip(1);
+            let action = it.next().map(|x| cx.ident(x))?;
+            let template = it.nth(1).map(|x| string_in(cx, x))?;
+            HwItem::Action {
+                action,
+                template,
+                span,
+            }
+        }
+        Rule::hw_perceive => {
+            let q = p.into_inner().next()?;
+            let is_read = q.as_rule() == Rule::perceive_read;
+            let s = q.into_inner().next().map(|x| string_in(cx, x))?;
+            if is_read {
+                HwItem::PerceiveRead(s, span)
+            } else {
+                HwItem::PerceiveSend(s, span)
+            }
+        }
+        Rule::hw_observe => {
+            let mut it = p.into_inner().skip(1);
+            let name = it.next().map(|x| cx.ident(x))?;
+            let sensor = it.nth(1).map(|x| cx.ident(x))?;
+            let fields = it
+                .map(|f| {
+                    let mut fi = f.into_inner();
+                    let prop = fi
+                        .next()
+                        .map(|x| cx.ident(x))
+                        .unwrap_or_else(|| empty_ident(span));
+                    let source = fi
+                        .next()
+                        .map(|x| cx.ident(x))
+                        .unwrap_or_else(|| empty_ident(span));
+                    let from = fi.nth(1).map(|r| range(cx, r));
+                    HwField { prop, source, from }
+                })
+                .collect();
+            HwItem::Observe {
+                name,
+                sensor,
+                fields,
+                span,
+            }
+        }
+        _ => return None,
+    })
+}

@@ -1,0 +1,170 @@
+//! Problems found in what the user wrote, as miette diagnostics.
+//!
+//! Every problem has a code (`dps::parse::…`, `dps::check::…`), a message in cedar's style
+//! (lowercase, no final period, user text in backticks), labelled spans and help.
+
+use std::fmt;
+use std::sync::Arc;
+
+use miette::{LabeledSpan, NamedSource, SourceSpan};
+
+use super::source::{Sources, Span};
+
+/// One problem with a scenario.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    pub code: &'static str,
+    pub message: String,
+    pub help: Option<String>,
+    /// Labelled spans; the first is the primary one.
+    pub labels: Vec<(Span, String)>,
+    /// Further problems that explain this one (e.g. the other rule of a conflict when it is in
+    /// another file, or each step of an import cycle).
+    pub related: Vec<Problem>,
+    source: Option<NamedSource<Arc<String>>>,
+}
+
+impl Problem {
+    pub fn new(code: &'static str, message: impl Into<String>) -> Self {
+        Problem {
+            code,
+            message: message.into(),
+            help: None,
+            labels: Vec::new(),
+            related: Vec::new(),
+            source: None,
+        }
+    }
+
+    /// A problem pointing at one span.
+    pub fn at(
+        code: &'static str,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Problem::new(code, message).label(span, label)
+    }
+
+    pub fn label(mut self, span: Span, label: impl Into<String>) -> Self {
+        self.labels.push((span, label.into()));
+        self
+    }
+
+    pub fn help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    pub fn with_related(mut self, related: Problem) -> Self {
+        self.related.push(related);
+        self
+    }
+
+    /// The primary span, if the problem has one.
+    pub fn span(&self) -> Option<Span> {
+        self.labels.first().map(|(s, _)| *s)
+    }
+
+    /// Attach the text of the file the spans point into, so the diagnostic renders on its own.
+    /// Labels in another file than the primary one become related notes.
+    pub fn resolve(mut self, sources: &Sources) -> Self {
+        if let Some(primary) = self.span() {
+            if let Some(file) = sources.get(primary.file) {
+                self.source = Some(NamedSource::new(file.name.clone(), file.text.clone()));
+            }
+            let (same, other): (Vec<_>, Vec<_>) = self
+                .labels
+                .drain(..)
+                .partition(|(s, _)| s.file == primary.file);
+            self.labels = same;
+            for (span, label) in other {
+                self.related
+                    .push(Problem::at(self.code, label.clone(), span, label));
+            }
+        }
+        self.related = self.related.drain(..).map(|r| r.resolve(sources)).collect();
+        self
+    }
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Problem {}
+
+impl miette::Diagnostic for Problem {
+    fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        Some(Box::new(self.code))
+    }
+    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        self.help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+    }
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        self.source.as_ref().map(|s| s as &dyn miette::SourceCode)
+    }
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
+        self.source.as_ref()?;
+        let len = self.source.as_ref().map(|s| s.inner().len()).unwrap_or(0);
+        Some(Box::new(self.labels.iter().map(move |(span, label)| {
+            let start = span.start.min(len);
+            let end = span.end.clamp(start, len);
+            LabeledSpan::new_with_span(
+                if label.is_empty() {
+                    None
+                } else {
+                    Some(label.clone())
+                },
+                SourceSpan::from(start..end),
+            )
+        })))
+    }
+    fn related<'a>(&'a self) -> Option<Box<dyn Iterator<Item = &'a dyn miette::Diagnostic> + 'a>> {
+        if self.related.is_empty() {
+            None
+        } else {
+            Some(Box::new(
+                self.related.iter().map(|r| r as &dyn miette::Diagnostic),
+            ))
+        }
+    }
+}
+
+/// All the problems found in one scenario (never only the first).
+#[derive(Debug, Clone, Default)]
+pub struct Diagnostics {
+    pub problems: Vec<Problem>,
+}
+
+impl Diagnostics {
+    pub fn is_empty(&self) -> bool {
+        self.problems.is_empty()
+    }
+    pub fn len(&self) -> usize {
+        self.problems.len()
+    }
+    /// The codes of all problems, in order (for tests).
+    pub fn codes(&self) -> Vec<&'static str> {
+        self.problems.iter().map(|p| p.code).collect()
+    }
+}
+
+impl From<Diagnostics> for Vec<miette::Report> {
+    fn from(d: Diagnostics) -> Self {
+        d.problems.into_iter().map(miette::Report::new).collect()
+    }
+}
+
+impl fmt::Display for Diagnostics {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for p in &self.problems {
+            writeln!(f, "{}: {}", p.code, p.message)?;
+        }
+        Ok(())
+    }
+}
