@@ -306,7 +306,8 @@ pub fn check(files: &[(FileId, ast::File)], sources: &Sources) -> Result<Checked
                 );
                 continue;
             }
-            let Some(action) = actions.iter().find(|a| a.spec.name == r.action.name) else {
+            let action = actions.iter().find(|a| a.spec.name == r.action.name);
+            if action.is_none() {
                 let p = Problem::at(
                     "dps::check::unknown_action",
                     format!("unknown action `{}`", r.action.name),
@@ -320,15 +321,18 @@ pub fn check(files: &[(FileId, ast::File)], sources: &Sources) -> Result<Checked
                 );
                 c.problems
                     .push(p.help_or("declare it with `action name(…)`"));
-                continue;
-            };
+                // The rest of the rule is still checked, without parameters.
+            }
             let mut scope = Scope {
                 params: action
-                    .spec
-                    .params
-                    .iter()
-                    .map(|p| (p.name.clone(), param_ty(&p.kind)))
-                    .collect(),
+                    .map(|a| {
+                        a.spec
+                            .params
+                            .iter()
+                            .map(|p| (p.name.clone(), param_ty(&p.kind)))
+                            .collect()
+                    })
+                    .unwrap_or_default(),
                 ..Scope::default()
             };
             let cond = c.condition(&r.cond, &mut scope, r.span);
@@ -728,7 +732,13 @@ impl Checker<'_> {
                 Some(v) => {
                     props.insert(pi.name.name.clone(), v);
                 }
-                None => ok = false,
+                None => {
+                    // Reported already; do not report it missing as well.
+                    ok = false;
+                    if let Some(d) = def.default.clone().or(Some(Val::Position(0, 0))) {
+                        props.insert(pi.name.name.clone(), d);
+                    }
+                }
             }
         }
         for (name, def) in &self.properties {
@@ -753,8 +763,7 @@ impl Checker<'_> {
                 }
                 // Properties without a default must be given by every object; a body need not
                 // have object properties such as colour.
-                None if kind == EntityKind::Object =>
-                {
+                None if kind == EntityKind::Object => {
                     self.problems.push(Problem::at("dps::check::missing_property", format!("`{}` has no `{name}`", e.name.name), e.name.span, format!("`{name}` is missing")).help(format!("give it `{name}: …`, or declare a default with `property {name}: … = …`")));
                     ok = false;
                 }

@@ -185,6 +185,89 @@ fn nesting_problem(file: FileId, source: &str) -> Option<Problem> {
     None
 }
 
+/// The reserved words (the `keyword` rule of the grammar): they cannot be names.
+pub const KEYWORDS: &[&str] = &[
+    "use",
+    "grid",
+    "property",
+    "body",
+    "object",
+    "sensor",
+    "action",
+    "rule",
+    "agent",
+    "experiment",
+    "hardware",
+    "stage",
+    "on",
+    "when",
+    "set",
+    "remove",
+    "emit",
+    "top",
+    "no",
+    "at",
+    "and",
+    "or",
+    "not",
+    "true",
+    "false",
+    "for",
+    "where",
+    "in",
+    "reset",
+    "add",
+    "until",
+    "run",
+    "after",
+    "each",
+    "bootstrap",
+    "expect",
+    "cell",
+    "noise",
+    "sends",
+    "observe",
+    "as",
+    "from",
+    "most",
+];
+
+/// Words after which a new name is declared.
+const DECLARERS: &[&str] = &[
+    "object", "body", "rule", "sensor", "action", "property", "stage", "hardware", "top", "no",
+];
+
+fn keyword_before(file: FileId, source: &str, pos: usize) -> Option<Problem> {
+    let before = source.get(..pos)?.trim_end();
+    let is_word = |c: char| c.is_alphanumeric() || c == '_';
+    let start = before
+        .rfind(|c: char| !is_word(c))
+        .map(|i| i + 1)
+        .unwrap_or(0);
+    let word = &before[start..];
+    if !KEYWORDS.contains(&word) || word.is_empty() {
+        return None;
+    }
+    let prev_text = before[..start].trim_end();
+    let pstart = prev_text
+        .rfind(|c: char| !is_word(c))
+        .map(|i| i + 1)
+        .unwrap_or(0);
+    let prev = &prev_text[pstart..];
+    if !DECLARERS.contains(&prev) {
+        return None;
+    }
+    Some(
+        Problem::at(
+            "dps::parse::keyword_as_name",
+            format!("`{word}` is a keyword and cannot be a name"),
+            Span::new(file, start, start + word.len()),
+            "keyword",
+        )
+        .help(format!("choose another name, e.g. `{word}_`")),
+    )
+}
+
 /// What a grammar rule is called in a message.
 fn rule_words(rule: Rule) -> Option<&'static str> {
     Some(match rule {
@@ -218,14 +301,38 @@ fn rule_words(rule: Rule) -> Option<&'static str> {
 
 fn syntax_problem(file: FileId, source: &str, e: pest::error::Error<Rule>) -> Problem {
     use pest::error::{ErrorVariant, InputLocation};
-    let pos = match e.location {
+    let mut pos = match e.location {
         InputLocation::Pos(p) => p,
         InputLocation::Span((s, _)) => s,
     };
     let mut expected: Vec<String> = Vec::new();
+    let mut construct: Option<&'static str> = None;
     if let Some(attempts) = e.parse_attempts() {
+        // The deepest rule that failed names the construct (pest does not export its type,
+        // so it is read from the debug form `Rule(name)`).
+        for cs in attempts.call_stacks() {
+            if construct.is_none() {
+                let d = format!("{:?}", cs.deepest);
+                let name = d.trim_start_matches("Rule(").trim_end_matches(')');
+                construct = construct_help(name);
+            }
+        }
+        pos = attempts.max_position.max(pos).min(source.len());
         for t in attempts.expected_tokens() {
             let token = t.to_string();
+            match token.as_str() {
+                "_" | "a..z" | "A..Z" => {
+                    expected.push("a name".into());
+                    continue;
+                }
+                "0..9" => {
+                    expected.push("a number".into());
+                    continue;
+                }
+                // Comments may go anywhere; listing them helps nobody.
+                "//" | "/*" => continue,
+                _ => {}
+            }
             // Character ranges and built-in rules say nothing a user can act on.
             let spelled = !token.is_empty()
                 && token != "BUILTIN_RULE"
@@ -254,32 +361,114 @@ fn syntax_problem(file: FileId, source: &str, e: pest::error::Error<Rule>) -> Pr
     }
     expected.sort();
     expected.dedup();
-    // Keywords are not "names": drop the duplicate of a name the user could mean.
-    let found_end = source[pos..]
-        .char_indices()
-        .find(|(_, c)| c.is_whitespace())
-        .map(|(i, _)| pos + i)
-        .unwrap_or(source.len());
-    let found = &source[pos..found_end.min(pos + 20).max(pos)];
-    let found_end = pos + found.len();
-    let what = if pos >= source.len() {
-        "the end of the file".to_string()
+    while pos > 0 && !source.is_char_boundary(pos) {
+        pos -= 1;
+    }
+    // What was found: the word at the error, at most 20 characters; at the end of the file,
+    // the label goes on the last character so that it shows.
+    let mut found: String = source[pos..]
+        .chars()
+        .take_while(|c| !c.is_whitespace())
+        .take(20)
+        .collect();
+    // pest may stop before the whitespace in front of the offending word: show the word.
+    if found.is_empty() {
+        let skipped = source[pos..].len() - source[pos..].trim_start().len();
+        if pos + skipped < source.len() {
+            pos += skipped;
+            found = source[pos..]
+                .chars()
+                .take_while(|c| !c.is_whitespace())
+                .take(20)
+                .collect();
+        }
+    }
+    // A keyword where a declaration wants a name (`object top { … }`): pest then fails just
+    // after the keyword, so look back one word.
+    if let Some(p) = keyword_before(file, source, pos) {
+        return p;
+    }
+    let word: String = found
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .collect();
+    if KEYWORDS.contains(&word.as_str()) && expected.iter().any(|e| e == "a name") {
+        return Problem::at(
+            "dps::parse::keyword_as_name",
+            format!("`{word}` is a keyword and cannot be a name"),
+            Span::new(file, pos, pos + word.len()),
+            "keyword",
+        )
+        .help(format!("choose another name, e.g. `{word}_`"));
+    }
+    let (what, start, end) = if pos >= source.len() {
+        let last = source.char_indices().last().map(|(i, _)| i).unwrap_or(0);
+        ("end of file".to_string(), last, source.len())
+    } else if found.is_empty() {
+        let c = source[pos..].chars().next().unwrap_or(' ');
+        ("whitespace".to_string(), pos, pos + c.len_utf8())
     } else {
-        let shown: String = found.chars().take(20).collect();
-        format!("`{shown}`")
+        (format!("`{found}`"), pos, pos + found.len())
     };
     let list = match expected.len() {
         0 => "something else".to_string(),
         1 => expected[0].clone(),
         n => format!("{} or {}", expected[..n - 1].join(", "), expected[n - 1]),
     };
+    let help = match construct {
+        Some(h) => h.to_string(),
+        None => format!("write {list} here"),
+    };
     Problem::at(
         "dps::parse::syntax",
         format!("unexpected {what}"),
-        Span::new(file, pos, found_end.max(pos)),
+        Span::new(file, start, end),
         format!("expected {list}"),
     )
-    .help(format!("write {list} here"))
+    .help(help)
+}
+
+/// How the construct being parsed is written, for the help of a syntax error.
+fn construct_help(rule: &str) -> Option<&'static str> {
+    Some(match rule {
+        "use_decl" | "std_module" => "an import is written `use std::grid` or `use \"file.dps\"`",
+        "grid_decl" => "the grid is written `grid 5 x 5`",
+        "property_decl" | "prop_type" | "type_int" | "type_float" => {
+            "a property is written `property name: symbol | int a..b | float a..b | bool | position [= default]`"
+        }
+        "body_decl" | "object_decl" | "props" | "prop_init" | "literal" | "position_lit" => {
+            "an entity is written `object name { property: value, at: (x, y) }`"
+        }
+        "sensor_decl" | "field" => {
+            "a sensor is written `sensor name for object o { property: expression, … }`"
+        }
+        "action_decl" | "param" | "param_type" => {
+            "an action is written `action name(x: column, y: row)`; parameter types are `column`, `row`, `int a..b`, `float a..b`, `bool`, `{a, b}`"
+        }
+        "rule_decl" | "effect" | "set_effect" | "remove_effect" | "emit_effect" => {
+            "a rule is written `rule name: on action when condition => set o.property = value, remove o, emit name { … }`"
+        }
+        "cond" | "binder" | "absence" => {
+            "a condition is a comma-separated list of binders (`object o`, `top object o at b.at`, `no object p where p.held`) and tests (`o.held`)"
+        }
+        "expr" | "or_expr" | "and_expr" | "not_expr" | "cmp_expr" | "sum" | "product" | "unary"
+        | "postfix" | "call" | "tuple" => {
+            "an expression is made of names, numbers, `o.property`, `(x, y)`, `f(…)`, operators and `not`"
+        }
+        "agent_block" | "weights" | "weight" | "excitation" | "chain_limit" | "motor_program"
+        | "tolerance" | "bootstrap" | "generator" | "pattern" => {
+            "the agent block holds `weights { … }`, `excitation paper`, `chain limit 5`, `motor program after 4 successes at 80%`, `tolerance 10%` and `bootstrap …` lines"
+        }
+        "experiment_block" | "stage" | "run_for" | "until" | "at_most" | "after_each"
+        | "add_op_stage" | "remove_op" | "reset_op" => {
+            "an experiment is written `experiment { stage name { run 4; after each { reset hand } } reset stage … }`"
+        }
+        "hardware_block" | "hw_port" | "hw_reply" | "hw_timeout" | "hw_action" | "hw_perceive"
+        | "hw_observe" | "hw_field" => {
+            "a hardware block holds `port commands \"/port\"`, `success \"[ack]\"`, `action name sends \"…\"`, `perceive read \"/port\"` and `observe name as sensor { … }` lines"
+        }
+        _ => return None,
+    })
 }
 
 fn item(cx: &Cx, p: P) -> Item {

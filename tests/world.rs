@@ -1,0 +1,413 @@
+//! The rules of stdlib/grid.dps give the paper's outcomes (section 2.3, CONTRACT.md).
+
+use std::collections::BTreeMap;
+
+use dps::body::{ActionCall, Body, Observation, Value};
+use dps::model::{StageOp, load, load_str};
+use dps::world::{World, parse_action};
+
+fn world(src: &str) -> World {
+    match load_str("test.dps", src) {
+        Ok(s) => World::new(&s, 0),
+        Err(d) => panic!("scenario does not check:\n{d}"),
+    }
+}
+
+const EXP2: &str = r#"
+use std::grid
+use std::senses
+body hand { at: (0, 0) }
+object cube { colour: red, shape: cube, feel: hard, at: (1, 3) }
+object hole { colour: green, shape: cube, at: (3, 1), graspable: false, touchable: false }
+"#;
+
+fn act(w: &mut World, text: &str) {
+    let call = parse_action(w.spec(), text).unwrap_or_else(|p| panic!("{text}: {}", p.message));
+    w.act(&call).unwrap_or_else(|e| panic!("{text}: {e}"));
+}
+
+fn at(w: &World, name: &str) -> Option<serde_json::Value> {
+    w.state().get(name).and_then(|p| p.get("at").cloned())
+}
+
+fn prop(w: &World, name: &str, p: &str) -> Option<serde_json::Value> {
+    w.state().get(name).and_then(|e| e.get(p).cloned())
+}
+
+fn of<'a>(obs: &'a [Observation], sensor: &str) -> Vec<&'a Observation> {
+    obs.iter().filter(|o| o.sensor == sensor).collect()
+}
+
+fn props(pairs: &[(&str, Value)]) -> BTreeMap<String, Value> {
+    pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect()
+}
+
+#[test]
+fn initial_perception_matches_the_contract() {
+    let mut w = world(EXP2);
+    let obs = w.perceive().unwrap();
+    let sensors: Vec<&str> = obs.iter().map(|o| o.sensor.as_str()).collect();
+    assert_eq!(sensors, ["visual", "visual", "proprioception"]);
+    assert_eq!(
+        obs[0].props,
+        props(&[
+            ("colour", Value::Sym("red".into())),
+            ("shape", Value::Sym("cube".into())),
+            ("x", Value::Int(1)),
+            ("y", Value::Int(3)),
+        ])
+    );
+    assert!(!obs[0].body);
+    assert_eq!(
+        obs[2].props,
+        props(&[
+            ("x", Value::Int(0)),
+            ("y", Value::Int(0)),
+            ("grip", Value::Float(0.0))
+        ])
+    );
+    assert!(obs[2].body);
+}
+
+#[test]
+fn spec_has_ranged_actions_and_property_ranges() {
+    let w = world(EXP2);
+    let names: Vec<&str> = w.spec().actions.iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(names, ["reach", "grasp", "release"]);
+    let reach = w.spec().action("reach").unwrap();
+    assert_eq!(reach.params[0].name, "x");
+    assert_eq!(
+        reach.params[0].kind,
+        dps::body::ParamKind::Int { min: 0, max: 4 }
+    );
+    assert_eq!(w.spec().range("visual", "x"), Some((0.0, 4.0)));
+    assert_eq!(w.spec().range("proprioception", "grip"), Some((0.0, 1.0)));
+}
+
+#[test]
+fn reach_touches_and_reach_while_holding_carries_the_object() {
+    let mut w = world(EXP2);
+    act(&mut w, "reach 1 3");
+    let obs = w.perceive().unwrap();
+    let touch = of(&obs, "touch");
+    assert_eq!(touch.len(), 1);
+    assert_eq!(
+        touch[0].props,
+        props(&[
+            ("feel", Value::Sym("hard".into())),
+            ("holding", Value::Bool(false))
+        ])
+    );
+    assert!(!touch[0].body);
+    act(&mut w, "grasp");
+    assert_eq!(prop(&w, "cube", "held"), Some(serde_json::json!(true)));
+    act(&mut w, "reach 4 4");
+    assert_eq!(at(&w, "cube"), Some(serde_json::json!([4, 4])));
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([4, 4])));
+    let obs = w.perceive().unwrap();
+    assert_eq!(
+        of(&obs, "touch")[0].get("holding"),
+        Some(&Value::Bool(true))
+    );
+}
+
+#[test]
+fn reach_without_holding_leaves_objects_where_they_are() {
+    let mut w = world(EXP2);
+    act(&mut w, "reach 1 3");
+    act(&mut w, "reach 2 2");
+    assert_eq!(at(&w, "cube"), Some(serde_json::json!([1, 3])));
+}
+
+#[test]
+fn grasp_on_the_hole_makes_a_fist_and_holds_nothing() {
+    let mut w = world(EXP2);
+    act(&mut w, "reach 3 1");
+    // The hole is not touchable: no touch over it.
+    assert!(of(&w.perceive().unwrap(), "touch").is_empty());
+    act(&mut w, "grasp");
+    assert_eq!(prop(&w, "hand", "grip"), Some(serde_json::json!(1.0)));
+    assert_eq!(prop(&w, "hole", "held"), Some(serde_json::json!(false)));
+    assert_eq!(prop(&w, "cube", "held"), Some(serde_json::json!(false)));
+    // A fist moves nothing.
+    act(&mut w, "reach 0 0");
+    assert_eq!(at(&w, "hole"), Some(serde_json::json!([3, 1])));
+}
+
+#[test]
+fn grasp_in_an_empty_cell_closes_the_hand_only() {
+    let mut w = world(EXP2);
+    act(&mut w, "grasp");
+    let obs = w.perceive().unwrap();
+    assert_eq!(
+        of(&obs, "proprioception")[0].get("grip"),
+        Some(&Value::Float(1.0))
+    );
+    assert_eq!(prop(&w, "cube", "held"), Some(serde_json::json!(false)));
+}
+
+#[test]
+fn release_over_the_hole_makes_the_cube_vanish() {
+    let mut w = world(EXP2);
+    for a in ["reach 1 3", "grasp", "reach 3 1", "release"] {
+        act(&mut w, a);
+    }
+    assert!(!w.state().contains_key("cube"));
+    let obs = w.perceive().unwrap();
+    assert_eq!(of(&obs, "visual").len(), 1);
+    assert_eq!(
+        of(&obs, "visual")[0].get("colour"),
+        Some(&Value::Sym("green".into()))
+    );
+    assert!(of(&obs, "touch").is_empty());
+    assert_eq!(
+        of(&obs, "proprioception")[0].get("grip"),
+        Some(&Value::Float(0.0))
+    );
+    // The stage condition of Experiment 2 now holds.
+    let s = load_str(
+        "t.dps",
+        &format!("{EXP2}\nexperiment {{ stage play {{ until gone(cube); at most 100 }} }}"),
+    )
+    .unwrap();
+    let mut w2 = World::new(&s, 0);
+    let until = s.stages[0].until.clone().unwrap();
+    assert!(!w2.holds(&until));
+    for a in ["reach 1 3", "grasp", "reach 3 1", "release"] {
+        act(&mut w2, a);
+    }
+    assert!(w2.holds(&until));
+}
+
+#[test]
+fn release_elsewhere_drops_the_object_in_the_hands_cell() {
+    let mut w = world(EXP2);
+    for a in ["reach 1 3", "grasp", "reach 2 2", "release"] {
+        act(&mut w, a);
+    }
+    assert_eq!(at(&w, "cube"), Some(serde_json::json!([2, 2])));
+    assert_eq!(prop(&w, "cube", "held"), Some(serde_json::json!(false)));
+    let obs = w.perceive().unwrap();
+    assert_eq!(
+        of(&obs, "touch")[0].props,
+        props(&[
+            ("feel", Value::Sym("hard".into())),
+            ("holding", Value::Bool(false))
+        ])
+    );
+    // Released, it stays when the hand leaves.
+    act(&mut w, "reach 0 0");
+    assert_eq!(at(&w, "cube"), Some(serde_json::json!([2, 2])));
+}
+
+#[test]
+fn a_ball_over_a_cube_shaped_hole_does_not_fall_in() {
+    let mut w = world(&EXP2.replace(
+        "colour: red, shape: cube, feel: hard",
+        "colour: red, shape: ball, feel: soft",
+    ));
+    for a in ["reach 1 3", "grasp", "reach 3 1", "release"] {
+        act(&mut w, a);
+    }
+    assert_eq!(at(&w, "cube"), Some(serde_json::json!([3, 1])));
+}
+
+#[test]
+fn a_stack_of_two_grasps_the_top_one() {
+    let src = r#"
+use std::grid
+use std::senses
+body hand { at: (0, 0) }
+object lower { colour: red, shape: cube, feel: hard, at: (2, 2) }
+object upper { colour: blue, shape: ball, feel: soft, at: (2, 2) }
+"#;
+    let mut w = world(src);
+    act(&mut w, "reach 2 2");
+    // Both are touched.
+    assert_eq!(of(&w.perceive().unwrap(), "touch").len(), 2);
+    act(&mut w, "grasp");
+    assert_eq!(prop(&w, "upper", "held"), Some(serde_json::json!(true)));
+    assert_eq!(prop(&w, "lower", "held"), Some(serde_json::json!(false)));
+    act(&mut w, "reach 0 1");
+    assert_eq!(at(&w, "upper"), Some(serde_json::json!([0, 1])));
+    assert_eq!(at(&w, "lower"), Some(serde_json::json!([2, 2])));
+    // Put it back: now `top` arrived last again; take it off, `bottom` is the top.
+    act(&mut w, "release");
+    act(&mut w, "reach 2 2");
+    act(&mut w, "grasp");
+    assert_eq!(prop(&w, "lower", "held"), Some(serde_json::json!(true)));
+}
+
+#[test]
+fn the_top_is_the_last_to_arrive() {
+    let mut w = world(EXP2);
+    // Drop the cube on the cell of a second cube: it is on top.
+    for a in ["reach 1 3", "grasp", "reach 2 2", "release", "reach 1 3"] {
+        act(&mut w, a);
+    }
+    w.apply(&StageOp::ResetEntity("hand".into())).unwrap();
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([0, 0])));
+    assert_eq!(at(&w, "cube"), Some(serde_json::json!([2, 2])));
+}
+
+#[test]
+fn grasping_while_holding_changes_nothing_but_grip() {
+    let mut w = world(
+        r#"
+use std::grid
+use std::senses
+body hand { at: (2, 2) }
+object a { colour: red, shape: cube, feel: hard, at: (2, 2) }
+object b { colour: blue, shape: cube, feel: hard, at: (3, 3) }
+"#,
+    );
+    act(&mut w, "grasp");
+    act(&mut w, "reach 3 3");
+    act(&mut w, "grasp");
+    assert_eq!(prop(&w, "a", "held"), Some(serde_json::json!(true)));
+    assert_eq!(prop(&w, "b", "held"), Some(serde_json::json!(false)));
+    assert_eq!(prop(&w, "hand", "grip"), Some(serde_json::json!(1.0)));
+}
+
+#[test]
+fn press_and_squish_emit_the_same_press_observation_once() {
+    let s = load(std::path::Path::new("scenarios/experiment-1b.dps")).unwrap();
+    let mut w = World::new(&s, 0);
+    let names: Vec<&str> = w.spec().actions.iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(names, ["press", "squish"]);
+    for a in ["press", "squish"] {
+        act(&mut w, a);
+        let obs = w.perceive().unwrap();
+        let press = of(&obs, "press");
+        assert_eq!(press.len(), 1);
+        assert_eq!(
+            press[0].props,
+            props(&[
+                ("colour", Value::Sym("red".into())),
+                ("shape", Value::Sym("cube".into()))
+            ])
+        );
+        assert_eq!(obs.last().map(|o| o.sensor.as_str()), Some("press"));
+        // Only in the perception right after the action.
+        assert!(of(&w.perceive().unwrap(), "press").is_empty());
+    }
+}
+
+#[test]
+fn stage_ops_add_remove_and_reset() {
+    let mut w = world(EXP2);
+    let s = load(std::path::Path::new(
+        "scenarios/experiment-1a-blue-ball.dps",
+    ))
+    .unwrap();
+    let StageOp::Add(novel) = &s.stages[1].on_start[0] else {
+        panic!("the test stage adds novel first")
+    };
+    w.apply(&StageOp::Add(novel.clone())).unwrap();
+    assert_eq!(prop(&w, "novel", "colour"), Some(serde_json::json!("blue")));
+    assert_eq!(of(&w.perceive().unwrap(), "visual").len(), 3);
+    w.apply(&StageOp::Remove("novel".into())).unwrap();
+    assert_eq!(of(&w.perceive().unwrap(), "visual").len(), 2);
+    for a in ["reach 1 3", "grasp", "reach 3 1", "release"] {
+        act(&mut w, a);
+    }
+    assert!(!w.state().contains_key("cube"));
+    w.apply(&StageOp::ResetWorld).unwrap();
+    assert_eq!(at(&w, "cube"), Some(serde_json::json!([1, 3])));
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([0, 0])));
+    assert_eq!(prop(&w, "hand", "grip"), Some(serde_json::json!(0.0)));
+}
+
+#[test]
+fn invalid_calls_are_refused_before_they_reach_the_rules() {
+    let mut w = world(EXP2);
+    let spec = w.spec().clone();
+    let e = parse_action(&spec, "reach 5 0").unwrap_err();
+    assert_eq!(e.code, "dps::simulate::out_of_range");
+    let e = parse_action(&spec, "reach 1").unwrap_err();
+    assert_eq!(e.code, "dps::simulate::arity");
+    let e = parse_action(&spec, "grap").unwrap_err();
+    assert_eq!(e.help.as_deref(), Some("did you mean `grasp`?"));
+    assert!(
+        w.act(&ActionCall::new(
+            "reach",
+            vec![Value::Int(-1), Value::Int(0)]
+        ))
+        .is_err()
+    );
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([0, 0])));
+}
+
+#[test]
+fn two_rules_setting_one_property_differently_are_a_conflict() {
+    let src = format!("{EXP2}\nrule stubborn: on grasp when body b => set b.grip = 0.5\n");
+    let mut w = world(&src);
+    let e = w.act(&ActionCall::new("grasp", vec![])).unwrap_err();
+    let inner = miette::Diagnostic::diagnostic_source(&e).expect("the conflict diagnostic is kept");
+    assert_eq!(
+        inner.code().map(|c| c.to_string()).as_deref(),
+        Some("dps::world::rule_conflict")
+    );
+    assert!(
+        e.message.contains("`grasp_closes`") && e.message.contains("`stubborn`"),
+        "{}",
+        e.message
+    );
+    // One span per rule: grasp_closes is in std::grid, so its span is a related note there.
+    let here = inner.labels().map(|l| l.count()).unwrap_or(0);
+    let related: usize = inner
+        .related()
+        .map(|r| r.map(|d| d.labels().map(|l| l.count()).unwrap_or(0)).sum())
+        .unwrap_or(0);
+    assert_eq!(here + related, 2);
+    // Nothing was applied.
+    assert_eq!(prop(&w, "hand", "grip"), Some(serde_json::json!(0.0)));
+    // Agreeing rules are fine.
+    let mut w = world(&format!(
+        "{EXP2}\nrule agree: on grasp when body b => set b.grip = 1.0\n"
+    ));
+    assert!(w.act(&ActionCall::new("grasp", vec![])).is_ok());
+}
+
+#[test]
+fn noise_is_seeded_and_deterministic() {
+    let s = load(std::path::Path::new("scenarios/experiment-2-icub.dps")).unwrap();
+    let mut a = World::new(&s, 7);
+    let mut b = World::new(&s, 7);
+    let mut c = World::new(&s, 8);
+    let (pa, pb, pc) = (
+        a.perceive().unwrap(),
+        b.perceive().unwrap(),
+        c.perceive().unwrap(),
+    );
+    assert_eq!(pa, pb);
+    assert_ne!(pa, pc);
+    for o in &pa {
+        for v in o.props.values() {
+            if let Some(x) = v.as_f64() {
+                assert!((0.0..=100.0).contains(&x), "{o}");
+            }
+        }
+    }
+    // The hue of the red ball (1.1) stays within a few noise deviations.
+    let hue = pa[0].get("hue").and_then(Value::as_f64).unwrap();
+    assert!((hue - 1.1).abs() < 8.0, "{hue}");
+}
+
+#[test]
+fn icub_reach_aims_by_gaze_coordinates() {
+    let s = load(std::path::Path::new("scenarios/experiment-2-icub.dps")).unwrap();
+    let mut w = World::new(&s, 0);
+    let reach = w.spec().action("reach").unwrap();
+    let names: Vec<&str> = reach.params.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["gaze_x", "gaze_y"]);
+    act(&mut w, "reach 25 75");
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([1, 3])));
+    act(&mut w, "grasp");
+    act(&mut w, "reach 75 25");
+    act(&mut w, "release");
+    assert!(!w.state().contains_key("ball"));
+}
