@@ -71,7 +71,22 @@ impl Problem {
     pub fn resolve(mut self, sources: &Sources) -> Self {
         if let Some(primary) = self.span() {
             if let Some(file) = sources.get(primary.file) {
-                self.source = Some(NamedSource::new(file.name.clone(), file.text.clone()));
+                self.source = Some(match excerpt(&file.text, primary) {
+                    // A very long line would be printed whole: show a window of it instead.
+                    Some((line, start, text)) => {
+                        for (sp, _) in self.labels.iter_mut() {
+                            if sp.file == primary.file {
+                                sp.start = sp.start.saturating_sub(start);
+                                sp.end = sp.end.saturating_sub(start).min(text.len());
+                            }
+                        }
+                        NamedSource::new(
+                            format!("{} (line {line}, excerpt)", file.name),
+                            Arc::new(text),
+                        )
+                    }
+                    None => NamedSource::new(file.name.clone(), file.text.clone()),
+                });
             }
             let (same, other): (Vec<_>, Vec<_>) = self
                 .labels
@@ -86,6 +101,38 @@ impl Problem {
         self.related = self.related.drain(..).map(|r| r.resolve(sources)).collect();
         self
     }
+}
+
+/// Lines longer than this are shown as an excerpt around the span.
+const LONG_LINE: usize = 300;
+
+/// For a span on a very long line: (line number, byte offset of the excerpt, excerpt text).
+fn excerpt(text: &str, span: Span) -> Option<(usize, usize, String)> {
+    let at = span.start.min(text.len());
+    let line_start = text[..floor(text, at)]
+        .rfind('\n')
+        .map(|i| i + 1)
+        .unwrap_or(0);
+    let line_end = text[floor(text, at)..]
+        .find('\n')
+        .map(|i| at + i)
+        .unwrap_or(text.len());
+    if line_end - line_start <= LONG_LINE {
+        return None;
+    }
+    let start = floor(text, at.saturating_sub(60).max(line_start));
+    let end = floor(text, (span.end.max(at) + 60).min(line_end).min(at + 200));
+    let line = text[..line_start].matches('\n').count() + 1;
+    Some((line, start, text[start..end].to_string()))
+}
+
+/// The nearest char boundary at or before `i`.
+fn floor(text: &str, mut i: usize) -> usize {
+    i = i.min(text.len());
+    while i > 0 && !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
 }
 
 impl fmt::Display for Problem {
