@@ -42,12 +42,6 @@ pub fn lambda_paper(success_rate: f64, last_run: u64, now: u64) -> f64 {
     success_rate * (-1.1 * ratio(last_run, now)).exp()
 }
 
-/// The authors' schema term: `|e^(−1.1 τ) (1 + successes) / (1 + activations)|`.
-pub fn lambda_authors(successes: u32, activations: u32, last_run: u64, now: u64) -> f64 {
-    ((-1.1 * ratio(last_run, now)).exp() * f64::from(1 + successes) / f64::from(1 + activations))
-        .abs()
-}
-
 fn ratio(t: u64, now: u64) -> f64 {
     if now == 0 { 0.0 } else { t as f64 / now as f64 }
 }
@@ -68,15 +62,79 @@ fn tau2_paper(mem: &Memory, key: &StatKey, now: u64) -> f64 {
     }
 }
 
-/// The authors' habituation: mean `T / T_c` over the last three executions of schemas
-/// containing the perception (0 before any).
+/// The authors' habituation: once schemas containing the perception have run at three or more
+/// time steps, the mean of the last three over the current time step `T_c`.
 fn tau2_authors(mem: &Memory, key: &StatKey, now: u64) -> f64 {
     match mem.stat(key) {
-        Some(s) if !s.recent.is_empty() && now > 0 => {
+        Some(s) if s.recent.len() >= 3 && now > 0 => {
             s.recent.iter().map(|&t| t as f64).sum::<f64>() / s.recent.len() as f64 / now as f64
         }
         _ => 0.0,
     }
+}
+
+/// Mean plus sample variance (Python's `statistics.variance`), as the authors' code aggregates.
+pub fn mean_plus_variance(xs: &[f64]) -> f64 {
+    match xs.len() {
+        0 => 0.0,
+        1 => xs[0],
+        n => {
+            let m = xs.iter().sum::<f64>() / n as f64;
+            m + xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64
+        }
+    }
+}
+
+/// The authors' schema term: `|e^(−1.1 T_s/T_c) (1 + successes) / (1 + activations)|`.
+pub fn lambda_authors(successes: u32, activations: u32, last_run: u64, now: u64) -> f64 {
+    ((-1.1 * ratio(last_run, now)).exp() * f64::from(1 + successes) / f64::from(1 + activations))
+        .abs()
+}
+
+/// The authors' similarity of a perceived observation `o` to one postcondition `o2`: the
+/// non-location properties (same sensor only: 1 same, 0.5 different, 0 missing, averaged),
+/// and, when the action has location arguments, the location properties weighted 25 %
+/// (each: 1 same, 0.5 different, 0 missing, whatever the sensor).
+pub fn similarity_authors(
+    m: &Matcher,
+    o: &Observation,
+    o2: &Observation,
+    location: &std::collections::BTreeSet<String>,
+    with_location: bool,
+) -> f64 {
+    let (loc, other): (Vec<&String>, Vec<&String>) =
+        o.props.keys().partition(|k| location.contains(*k));
+    let props = if other.is_empty() {
+        if o.sensor == o2.sensor { 1.0 } else { 0.0 }
+    } else if o.sensor != o2.sensor {
+        0.0
+    } else {
+        other
+            .iter()
+            .map(|k| match (o.props.get(*k), o2.props.get(*k)) {
+                (Some(a), Some(b)) if m.same(&o.sensor, k, a, b) => 1.0,
+                (Some(_), Some(_)) => 0.5,
+                _ => 0.0,
+            })
+            .sum::<f64>()
+            / other.len() as f64
+    };
+    if !with_location {
+        return props;
+    }
+    let coords = if loc.is_empty() {
+        1.0
+    } else {
+        loc.iter()
+            .map(|k| match (o.props.get(*k), o2.props.get(*k)) {
+                (Some(a), Some(b)) if m.same(&o.sensor, k, a, b) => 1.0,
+                (Some(_), Some(_)) => 0.5,
+                _ => 0.0,
+            })
+            .sum::<f64>()
+            / loc.len() as f64
+    };
+    0.75 * props + 0.25 * coords
 }
 
 /// Eq. 1: the similarity of a perceived object ρ to one object ζ of a schema's postconditions:
@@ -132,49 +190,27 @@ pub struct Ctx<'a> {
     pub now: u64,
 }
 
-/// Per-object parts (φ of eq. 6) of one object for one schema.
-fn object_parts(
-    ctx: &Ctx<'_>,
-    rho: &Observation,
-    post_objects: &[Observation],
-    has_location_args: bool,
-) -> (f64, f64, f64) {
+/// Per-object parts of the `paper` model (φ of eq. 6) for one object and one schema.
+fn paper_parts(ctx: &Ctx<'_>, rho: &Observation, post_objects: &[Observation]) -> (f64, f64, f64) {
     let mem = ctx.memory;
-    let loc_w = match ctx.model {
-        ExcitationModel::Authors if has_location_args => Some(0.25),
-        _ => None,
-    };
     let sim = post_objects
         .iter()
-        .map(|z| similarity(ctx.matcher, rho, z, &mem.location_props, loc_w))
+        .map(|z| similarity(ctx.matcher, rho, z, &mem.location_props, None))
         .fold(0.0, f64::max);
-    match ctx.model {
-        ExcitationModel::Paper => {
-            // Per-feature novelty and habituation, averaged over the object's properties.
-            let n = rho.props.len().max(1) as f64;
-            let mut nov = 0.0;
-            let mut hab = 0.0;
-            for (k, v) in &rho.props {
-                let key = StatKey::Feature {
-                    sensor: rho.sensor.clone(),
-                    prop: k.clone(),
-                    value: v.clone(),
-                };
-                nov += novelty_paper(tau1(mem, &key));
-                hab += habituation(tau2_paper(mem, &key, ctx.now));
-            }
-            (sim, nov / n, hab / n)
-        }
-        ExcitationModel::Authors => {
-            let key = mem.object_key(rho);
-            let nov = novelty_authors(tau1(mem, &key));
-            let hab = habituation(tau2_authors(mem, &key, ctx.now));
-            (sim, nov, hab)
-        }
+    // Per-feature novelty and habituation, averaged over the object's properties.
+    let n = rho.props.len().max(1) as f64;
+    let mut nov = 0.0;
+    let mut hab = 0.0;
+    for key in Memory::feature_keys(rho) {
+        nov += novelty_paper(tau1(mem, &key));
+        hab += habituation(tau2_paper(mem, &key, ctx.now));
     }
+    (sim, nov / n, hab / n)
 }
 
-/// The excitation of one (instantiated) schema aimed at `targets` (Alg. 1 lines 7–23, eq. 8).
+/// The excitation of one (instantiated) schema (Alg. 1 lines 7–23, eq. 8). `targets` are the
+/// objects its action is aimed at (the `paper` model's object–action pairs); the `authors`
+/// model scores every perceived object instead, as the authors' code does.
 pub fn score_schema(
     ctx: &Ctx<'_>,
     s: &Schema,
@@ -183,39 +219,74 @@ pub fn score_schema(
     has_location_args: bool,
 ) -> Scores {
     let w = ctx.weights;
-    let post_objects: Vec<Observation> = s
-        .post
-        .iter()
-        .filter(|p| !p.body)
-        .filter_map(|p| p.instantiate(binding))
-        .collect();
-    let mut phis = Vec::with_capacity(targets.len());
     let (mut ss, mut sn, mut sh) = (0.0, 0.0, 0.0);
-    for rho in targets {
-        let (sim, nov, hab) = object_parts(ctx, rho, &post_objects, has_location_args);
-        phis.push(w.similarity * sim + w.novelty * (nov - hab));
-        ss += sim;
-        sn += nov;
-        sh += hab;
-    }
-    let m = targets.len().max(1) as f64;
-    let mean = phis.iter().sum::<f64>() / m;
-    let (object, lambda) = match ctx.model {
-        ExcitationModel::Paper => (mean, lambda_paper(s.success_rate(), s.last_run, ctx.now)),
-        ExcitationModel::Authors => {
-            let var = phis.iter().map(|p| (p - mean) * (p - mean)).sum::<f64>() / m;
-            (
-                mean + var,
-                lambda_authors(s.successes, s.activations, s.last_run, ctx.now),
-            )
+    let mut phis = Vec::with_capacity(targets.len());
+    match ctx.model {
+        ExcitationModel::Paper => {
+            let post_objects: Vec<Observation> = s
+                .post
+                .iter()
+                .filter(|p| !p.body)
+                .filter_map(|p| p.instantiate(binding))
+                .collect();
+            for rho in targets {
+                let (sim, nov, hab) = paper_parts(ctx, rho, &post_objects);
+                phis.push(w.similarity * sim + w.novelty * (nov - hab));
+                ss += sim;
+                sn += nov;
+                sh += hab;
+            }
+            let m = targets.len().max(1) as f64;
+            let object = phis.iter().sum::<f64>() / m;
+            let lambda = lambda_paper(s.success_rate(), s.last_run, ctx.now);
+            Scores {
+                excitation: w.object * object + w.schema * lambda,
+                similarity: ss / m,
+                novelty: sn / m,
+                habituation: sh / m,
+                lambda,
+            }
         }
-    };
-    Scores {
-        excitation: w.object * object + w.schema * lambda,
-        similarity: ss / m,
-        novelty: sn / m,
-        habituation: sh / m,
-        lambda,
+        ExcitationModel::Authors => {
+            let mem = ctx.memory;
+            let post: Vec<Observation> = s
+                .post
+                .iter()
+                .filter_map(|p| p.instantiate(binding))
+                .collect();
+            let objects: Vec<&Observation> = ctx.ws.iter().filter(|o| !o.body).collect();
+            for o in &objects {
+                let sim = post
+                    .iter()
+                    .map(|o2| {
+                        similarity_authors(
+                            ctx.matcher,
+                            o,
+                            o2,
+                            &mem.location_props,
+                            has_location_args,
+                        )
+                    })
+                    .fold(0.0, f64::max);
+                let key = mem.object_key(o);
+                let nov = novelty_authors(tau1(mem, &key));
+                let hab = habituation(tau2_authors(mem, &key, ctx.now));
+                phis.push(w.similarity * sim + w.novelty * (nov - hab));
+                ss += sim;
+                sn += nov;
+                sh += hab;
+            }
+            let m = objects.len().max(1) as f64;
+            let object = mean_plus_variance(&phis);
+            let lambda = lambda_authors(s.successes, s.activations, s.last_run, ctx.now);
+            Scores {
+                excitation: w.object * object + w.schema * lambda,
+                similarity: ss / m,
+                novelty: sn / m,
+                habituation: sh / m,
+                lambda,
+            }
+        }
     }
 }
 

@@ -358,21 +358,16 @@ impl Memory {
         id
     }
 
-    /// The stat keys an object perception is counted under.
-    pub(crate) fn keys_of(&self, o: &Observation) -> Vec<StatKey> {
-        let mut keys: Vec<StatKey> = o
-            .props
-            .iter()
-            .map(|(k, v)| StatKey::Feature {
-                sensor: o.sensor.clone(),
-                prop: k.clone(),
-                value: v.clone(),
-            })
-            .collect();
-        keys.push(self.object_key(o));
-        keys
+    /// The `paper` model's keys of an object perception: one per property value.
+    pub(crate) fn feature_keys(o: &Observation) -> impl Iterator<Item = StatKey> + '_ {
+        o.props.iter().map(|(k, v)| StatKey::Feature {
+            sensor: o.sensor.clone(),
+            prop: k.clone(),
+            value: v.clone(),
+        })
     }
 
+    /// The `authors` model's identity of an object perception: without its location.
     pub(crate) fn object_key(&self, o: &Observation) -> StatKey {
         StatKey::Object {
             sensor: o.sensor.clone(),
@@ -385,23 +380,25 @@ impl Memory {
         }
     }
 
-    /// Count a perceived world state (`C(O_e)`, eq. 3).
+    /// Count a perceived world state (`C(O_e)`, eq. 3), once per time step, under both models'
+    /// keys.
     pub(crate) fn count_perceived(&mut self, ws: &[Observation]) {
         let mut keys = BTreeSet::new();
         for o in ws.iter().filter(|o| !o.body) {
-            keys.extend(self.keys_of(o));
+            keys.extend(Self::feature_keys(o));
+            keys.insert(self.object_key(o));
         }
         for k in keys {
             self.stats.entry(k).or_default().perceived += 1;
         }
     }
 
-    /// Count the observations of an outcome that appeared in a schema (`C(O_s)`, eq. 3), at
-    /// most once per time step.
-    pub(crate) fn count_in_schema(&mut self, confirmed: &[Observation], t: u64) {
+    /// `paper`, `C(O_s)` (eq. 3): the property values of the perceptions an executed or learned
+    /// schema is about (its focus) that were observed, at most once per time step.
+    pub(crate) fn count_featured(&mut self, featured: &[Observation], t: u64) {
         let mut keys = BTreeSet::new();
-        for o in confirmed.iter().filter(|o| !o.body) {
-            keys.extend(self.keys_of(o));
+        for o in featured.iter().filter(|o| !o.body) {
+            keys.extend(Self::feature_keys(o));
         }
         for k in keys {
             let st = self.stats.entry(k).or_default();
@@ -412,8 +409,22 @@ impl Memory {
         }
     }
 
-    /// Record that a schema ran at step `t`, keeping the habituation aggregates (eq. 4) of the
-    /// observations it contains up to date without rescanning schemas.
+    /// `authors`, `C(O_s)`: each execution whose postconditions contained the perception
+    /// (identity without location) and in which it was observed.
+    pub(crate) fn count_confirmed(&mut self, confirmed: &[Observation]) {
+        let keys: BTreeSet<StatKey> = confirmed
+            .iter()
+            .filter(|o| !o.body)
+            .map(|o| self.object_key(o))
+            .collect();
+        for k in keys {
+            self.stats.entry(k).or_default().in_schemas += 1;
+        }
+    }
+
+    /// Record that a schema ran at step `t`, keeping the habituation statistics of the
+    /// perceptions it contains up to date without rescanning schemas: `paper` (eq. 4) over the
+    /// schema's focus, `authors` (last three executions) over its postconditions.
     pub(crate) fn record_run(&mut self, id: SchemaId, t: u64) {
         let old_last = self.schemas[id.0 as usize].last_run;
         self.schemas[id.0 as usize].record_run(t);
@@ -422,13 +433,20 @@ impl Memory {
             return;
         }
         let acts = s.activations;
-        let mut keys = BTreeSet::new();
+        let mut feats = BTreeSet::new();
         for p in s.focus.iter().filter(|p| !p.body) {
             if let Some(o) = p.instantiate(&Default::default()) {
-                keys.extend(self.keys_of(&o));
+                feats.extend(Self::feature_keys(&o));
             }
         }
-        for k in keys {
+        let objs: BTreeSet<StatKey> = s
+            .post
+            .iter()
+            .filter(|p| !p.body)
+            .filter_map(|p| p.instantiate(&Default::default()))
+            .map(|o| self.object_key(&o))
+            .collect();
+        for k in feats {
             let st = self.stats.entry(k).or_default();
             if acts == 2 {
                 st.hab_n += 1;
@@ -436,6 +454,9 @@ impl Memory {
             } else if acts > 2 {
                 st.hab_sum = st.hab_sum + t - old_last;
             }
+        }
+        for k in objs {
+            let st = self.stats.entry(k).or_default();
             if st.recent.last() != Some(&t) {
                 st.recent.push(t);
                 if st.recent.len() > 3 {

@@ -136,7 +136,6 @@ impl Agent {
                     activations: 0,
                     successes: 0,
                     last_run: 0,
-                    recent_runs: Vec::new(),
                     generalised: false,
                     bootstrap: true,
                     sources: Vec::new(),
@@ -222,7 +221,8 @@ impl Agent {
             .iter()
             .map(|(_, _, call)| self.targets(call, ws))
             .collect();
-        let any_aimed = aimed.iter().any(|(t, _)| !t.is_empty());
+        let any_aimed = self.config.excitation == config::ExcitationModel::Paper
+            && aimed.iter().any(|(t, _)| !t.is_empty());
         for ((id, binding, call), (targets, located)) in applicable.iter().zip(aimed) {
             if any_aimed && targets.is_empty() {
                 continue;
@@ -577,7 +577,6 @@ impl Agent {
                 activations: 0,
                 successes: 0,
                 last_run: 0,
-                recent_runs: Vec::new(),
                 generalised: false,
                 bootstrap: false,
                 sources: Vec::new(),
@@ -597,7 +596,21 @@ impl Agent {
                 }
             }
         }
-        self.memory.count_in_schema(&featured, now);
+        let confirmed: Vec<Observation> = {
+            let s = self.memory.schema(id);
+            after
+                .iter()
+                .filter(|o| {
+                    !o.body
+                        && s.post
+                            .iter()
+                            .any(|p| self.matcher.matches(p, o, &mut binding.clone()))
+                })
+                .cloned()
+                .collect()
+        };
+        self.memory.count_featured(&featured, now);
+        self.memory.count_confirmed(&confirmed);
         (success, learned)
     }
 }

@@ -183,9 +183,6 @@ pub struct Schema {
     pub successes: u32,
     /// The time step of the last execution; 0 = never executed.
     pub last_run: u64,
-    /// The time steps of the last three executions, oldest first (the `authors` habituation).
-    #[serde(default)]
-    pub recent_runs: Vec<u64>,
     /// True for a schema with variables formed by generalisation.
     #[serde(default)]
     pub generalised: bool,
@@ -215,10 +212,6 @@ impl Schema {
     pub(crate) fn record_run(&mut self, t: u64) {
         self.activations += 1;
         self.last_run = t;
-        self.recent_runs.push(t);
-        if self.recent_runs.len() > 3 {
-            self.recent_runs.remove(0);
-        }
     }
 }
 
