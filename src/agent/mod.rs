@@ -223,8 +223,19 @@ impl Agent {
             .collect();
         let any_aimed = self.config.excitation == config::ExcitationModel::Paper
             && aimed.iter().any(|(t, _)| !t.is_empty());
+        // Of the applicable schemas for one action call, only the most specific (most
+        // preconditions) speaks for it: it describes the present context best (docs/model.md).
+        let mut specificity: BTreeMap<&ActionCall, usize> = BTreeMap::new();
+        for (id, _, call) in &applicable {
+            let n = self.memory.schema(*id).pre.len();
+            let e = specificity.entry(call).or_insert(n);
+            *e = (*e).max(n);
+        }
         for ((id, binding, call), (targets, located)) in applicable.iter().zip(aimed) {
             if any_aimed && targets.is_empty() {
+                continue;
+            }
+            if self.memory.schema(*id).pre.len() < specificity[call] {
                 continue;
             }
             let s = self.memory.schema(*id);
