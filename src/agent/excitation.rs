@@ -314,10 +314,13 @@ pub fn score_chain(ctx: &Ctx<'_>, chain: &Chain, members: &[&Schema]) -> Scores 
             for i in 0..members.len().saturating_sub(1) {
                 diff += missing(&posts[i + 1], &pres[i]) + missing(&pres[i], &posts[i + 1]);
             }
-            let ex = (diff as f64 / (2.0 * len)).min(1.0) * chain.success_rate();
+            // Diff is "an excitation": the change, capped at 1, fading with the chain's own
+            // recency as λ does (eq. 7); then times C_r (line 36).
+            let recency = (-1.1 * ratio(chain.last_run, ctx.now)).exp();
+            let ex = (diff as f64 / (2.0 * len)).min(1.0) * recency * chain.success_rate();
             Scores {
                 excitation: ex,
-                lambda: chain.success_rate(),
+                lambda: recency * chain.success_rate(),
                 ..Scores::default()
             }
         }

@@ -256,7 +256,10 @@ impl Memory {
                 if ts.generalised || ts.pre.is_empty() || t == id.0 {
                     continue;
                 }
-                if matcher.satisfied(&ts.pre, &post_obs, &Default::default()) {
+                // A link needs the next schema to change something from here.
+                if matcher.satisfied(&ts.pre, &post_obs, &Default::default())
+                    && !matcher.satisfied(&ts.post, &post_obs, &Default::default())
+                {
                     outs.push(t);
                 }
             }
@@ -280,7 +283,9 @@ impl Memory {
                     .iter()
                     .filter_map(|p| p.instantiate(&Default::default()))
                     .collect();
-                if matcher.satisfied(&s.pre, &obs, &Default::default()) {
+                if matcher.satisfied(&s.pre, &obs, &Default::default())
+                    && !matcher.satisfied(&s.post, &obs, &Default::default())
+                {
                     ins.push(src);
                 }
             }

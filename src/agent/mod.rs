@@ -239,6 +239,10 @@ impl Agent {
                 continue;
             }
             let s = self.memory.schema(*id);
+            // A schema whose every prediction already holds predicts no change: nothing to do.
+            if !s.post.is_empty() && self.matcher.satisfied(&s.post, ws, binding) {
+                continue;
+            }
             let scores = excitation::score_schema(&ctx, s, binding, &targets, located);
             out.push(Scored {
                 pick: Pick::Schema {
@@ -253,6 +257,12 @@ impl Agent {
         for cid in chain_ids {
             let c = self.memory.chain(cid);
             let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
+            // A chain whose target state already holds has nothing to achieve.
+            if let Some(last) = members.last()
+                && self.matcher.satisfied(&last.post, ws, &Binding::default())
+            {
+                continue;
+            }
             let scores = excitation::score_chain(&ctx, c, &members);
             out.push(Scored {
                 pick: Pick::Chain { id: cid },
@@ -583,7 +593,7 @@ impl Agent {
             let new = Schema {
                 id: SchemaId(0),
                 action: ActionTemplate::of(call),
-                pre: before.iter().map(Pattern::of).collect(),
+                pre: self.preconditions(call, before),
                 post: after.iter().map(Pattern::of).collect(),
                 activations: 0,
                 successes: 0,
@@ -623,6 +633,30 @@ impl Agent {
         self.memory.count_featured(&featured, now);
         self.memory.count_confirmed(&confirmed);
         (success, learned)
+    }
+}
+
+impl Agent {
+    /// What held before an action, as the preconditions of the schema that records it: the
+    /// whole world state, except the body properties the action's own arguments set (the hand
+    /// position before `reach x y` is no condition of reaching; its grip is).
+    fn preconditions(&self, call: &ActionCall, before: &[Observation]) -> Vec<Pattern> {
+        let set: BTreeSet<&String> = self
+            .spec
+            .action(&call.name)
+            .map(|a| a.params.iter().map(|p| &p.name).collect())
+            .unwrap_or_default();
+        before
+            .iter()
+            .map(|o| {
+                let mut p = Pattern::of(o);
+                if o.body {
+                    p.props.retain(|k, _| !set.contains(k));
+                }
+                p
+            })
+            .filter(|p| !p.props.is_empty())
+            .collect()
     }
 }
 
