@@ -136,7 +136,6 @@ impl Agent {
                     activations: 0,
                     successes: 0,
                     last_run: 0,
-                    recent_runs: Vec::new(),
                     generalised: false,
                     bootstrap: true,
                     sources: Vec::new(),
@@ -222,12 +221,28 @@ impl Agent {
             .iter()
             .map(|(_, _, call)| self.targets(call, ws))
             .collect();
-        let any_aimed = aimed.iter().any(|(t, _)| !t.is_empty());
+        let any_aimed = self.config.excitation == config::ExcitationModel::Paper
+            && aimed.iter().any(|(t, _)| !t.is_empty());
+        // Of the applicable schemas for one action call, only the most specific (most
+        // preconditions) speaks for it: it describes the present context best (docs/model.md).
+        let mut specificity: BTreeMap<&ActionCall, usize> = BTreeMap::new();
+        for (id, _, call) in &applicable {
+            let n = self.memory.schema(*id).pre.len();
+            let e = specificity.entry(call).or_insert(n);
+            *e = (*e).max(n);
+        }
         for ((id, binding, call), (targets, located)) in applicable.iter().zip(aimed) {
             if any_aimed && targets.is_empty() {
                 continue;
             }
+            if self.memory.schema(*id).pre.len() < specificity[call] {
+                continue;
+            }
             let s = self.memory.schema(*id);
+            // A schema whose every prediction already holds predicts no change: nothing to do.
+            if !s.post.is_empty() && self.matcher.satisfied(&s.post, ws, binding) {
+                continue;
+            }
             let scores = excitation::score_schema(&ctx, s, binding, &targets, located);
             out.push(Scored {
                 pick: Pick::Schema {
@@ -242,6 +257,12 @@ impl Agent {
         for cid in chain_ids {
             let c = self.memory.chain(cid);
             let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
+            // A chain whose target state already holds has nothing to achieve.
+            if let Some(last) = members.last()
+                && self.matcher.satisfied(&last.post, ws, &Binding::default())
+            {
+                continue;
+            }
             let scores = excitation::score_chain(&ctx, c, &members);
             out.push(Scored {
                 pick: Pick::Chain { id: cid },
@@ -572,12 +593,11 @@ impl Agent {
             let new = Schema {
                 id: SchemaId(0),
                 action: ActionTemplate::of(call),
-                pre: before.iter().map(Pattern::of).collect(),
+                pre: self.preconditions(call, before),
                 post: after.iter().map(Pattern::of).collect(),
                 activations: 0,
                 successes: 0,
                 last_run: 0,
-                recent_runs: Vec::new(),
                 generalised: false,
                 bootstrap: false,
                 sources: Vec::new(),
@@ -597,8 +617,46 @@ impl Agent {
                 }
             }
         }
-        self.memory.count_in_schema(&featured, now);
+        let confirmed: Vec<Observation> = {
+            let s = self.memory.schema(id);
+            after
+                .iter()
+                .filter(|o| {
+                    !o.body
+                        && s.post
+                            .iter()
+                            .any(|p| self.matcher.matches(p, o, &mut binding.clone()))
+                })
+                .cloned()
+                .collect()
+        };
+        self.memory.count_featured(&featured, now);
+        self.memory.count_confirmed(&confirmed);
         (success, learned)
+    }
+}
+
+impl Agent {
+    /// What held before an action, as the preconditions of the schema that records it: the
+    /// whole world state, except the body properties the action's own arguments set (the hand
+    /// position before `reach x y` is no condition of reaching; its grip is).
+    fn preconditions(&self, call: &ActionCall, before: &[Observation]) -> Vec<Pattern> {
+        let set: BTreeSet<&String> = self
+            .spec
+            .action(&call.name)
+            .map(|a| a.params.iter().map(|p| &p.name).collect())
+            .unwrap_or_default();
+        before
+            .iter()
+            .map(|o| {
+                let mut p = Pattern::of(o);
+                if o.body {
+                    p.props.retain(|k, _| !set.contains(k));
+                }
+                p
+            })
+            .filter(|p| !p.props.is_empty())
+            .collect()
     }
 }
 
