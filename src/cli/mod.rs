@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 pub mod check;
 pub mod graph;
+pub mod prepare;
 pub mod run;
 pub mod serve;
 pub mod simulate;

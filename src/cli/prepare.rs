@@ -67,12 +67,14 @@ pub enum MemoryError {
     #[error("the memory file `{path}` is not a dps memory")]
     #[diagnostic(
         code(dps::run::memory_format),
-        help("give a file written by `dps run --memory-out`; it is JSON with `schemas` and `chains`")
+        help(
+            "give a file written by `dps run --memory-out`; it is JSON with `schemas` and `chains`"
+        )
     )]
     Format {
         path: String,
         #[source_code]
-        source: NamedSource<String>,
+        text: NamedSource<String>,
         #[label("{reason}")]
         at: SourceSpan,
         reason: String,
@@ -96,7 +98,7 @@ pub fn read_memory(path: &Path) -> Result<Memory, Failure> {
         let offset = offset_of(&text, e.line(), e.column());
         Failure::from(MemoryError::Format {
             path: shown.clone(),
-            source: NamedSource::new(shown, text.clone()),
+            text: NamedSource::new(shown, text.clone()),
             at: SourceSpan::from((offset, 0)),
             reason: e.to_string(),
         })

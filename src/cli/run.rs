@@ -16,7 +16,10 @@ use crate::world::World;
 /// A file the run writes could not be written.
 #[derive(Debug, thiserror::Error, miette::Diagnostic)]
 #[error("cannot write `{path}`: {reason}")]
-#[diagnostic(code(dps::run::output), help("check that the folder exists and is writable"))]
+#[diagnostic(
+    code(dps::run::output),
+    help("check that the folder exists and is writable")
+)]
 pub struct OutputError {
     pub path: String,
     pub reason: String,
@@ -197,12 +200,21 @@ pub fn summary(agent: &Agent, records: &[Record]) -> String {
             let actions: Vec<&str> = c
                 .members
                 .iter()
-                .filter_map(|m| g.nodes.iter().find(|n| &n.id == m).map(|n| n.action.as_str()))
+                .filter_map(|m| {
+                    g.nodes
+                        .iter()
+                        .find(|n| &n.id == m)
+                        .map(|n| n.action.as_str())
+                })
                 .collect();
             s.push_str(&format!(
                 "  chain {} ({}): {}, {}/{} successes\n",
                 c.id,
-                if c.motor_program { "motor program" } else { "reflex" },
+                if c.motor_program {
+                    "motor program"
+                } else {
+                    "reflex"
+                },
                 actions.join(" → "),
                 c.successes,
                 c.activations

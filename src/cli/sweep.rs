@@ -34,7 +34,8 @@ pub fn run(args: &SweepArgs) -> CmdResult {
     for v in &args.vary {
         axes.push(weights::parse_axis(v).map_err(|e| Failure::Usage(format!("--vary: {e}")))?);
     }
-    let points = grid(&config.weights, &axes).map_err(|e| Failure::Usage(format!("--vary: {e}")))?;
+    let points =
+        grid(&config.weights, &axes).map_err(|e| Failure::Usage(format!("--vary: {e}")))?;
     let bar = if std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(points.len() as u64);
         bar.set_style(
@@ -112,11 +113,17 @@ fn run_point(
         candidates: args.candidates || args.plot.is_some(),
         stop: None,
     };
-    run_stages(&scenario.stages, &mut agent, &mut world, &options, &mut |r| {
-        if let Record::Step(s) = r {
-            steps.push(s.clone());
-        }
-    })?;
+    run_stages(
+        &scenario.stages,
+        &mut agent,
+        &mut world,
+        &options,
+        &mut |r| {
+            if let Record::Step(s) = r {
+                steps.push(s.clone());
+            }
+        },
+    )?;
     if !args.candidates {
         // Candidates were only kept for the plot.
         let _ = &mut steps;
@@ -148,9 +155,7 @@ fn annotate(scenario: &Scenario, step: &StepRecord, action: &str) -> String {
         .filter(|(name, props)| {
             !bodies.contains(&name.as_str())
                 && props.get("at").and_then(|v| v.as_array()).is_some_and(|a| {
-                    a.len() == 2
-                        && a[0].as_i64() == Some(args[0])
-                        && a[1].as_i64() == Some(args[1])
+                    a.len() == 2 && a[0].as_i64() == Some(args[0]) && a[1].as_i64() == Some(args[1])
                 })
         })
         .map(|(name, _)| name.as_str())
@@ -233,7 +238,11 @@ fn sweep_chart(
             "object" => r.weights.object,
             _ => r.weights.schema,
         };
-        let Some(step) = r.steps.iter().find(|s| Some(&s.stage) == last_stage.as_ref()) else {
+        let Some(step) = r
+            .steps
+            .iter()
+            .find(|s| Some(&s.stage) == last_stage.as_ref())
+        else {
             continue;
         };
         for c in &step.candidates {

@@ -1,5 +1,9 @@
 //! Runs a scenario's experiment stages: agent + body + stage control, producing trace records.
 
+/// Running stages on an environment.
+pub mod run;
+/// The rules world as an environment.
+pub mod sim;
 /// Trace records (JSON lines).
 pub mod trace;
 /// Weight overrides and sweep axes.

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::agent::{Agent, Step};
 use crate::body::{Body, BodyError};
 use crate::experiment::trace::{CandidateRecord, EndReason, Record, StageEnd, StepRecord};
-use crate::model::{Condition, Scenario, Stage, StageOp};
+use crate::model::{Condition, Stage, StageOp};
 
 /// What a stage needs of the world besides the body: changing it between executions, asking
 /// whether a stage's condition holds, and its true state for the trace.
@@ -115,7 +115,13 @@ fn run_stage(
         let step = agent.step(env.body()).map_err(fail(*executed + 1))?;
         *executed += 1;
         steps += 1;
-        let record = step_record(&stage.name, *executed, &step, env.state(), options.candidates);
+        let record = step_record(
+            &stage.name,
+            *executed,
+            &step,
+            env.state(),
+            options.candidates,
+        );
         sink(&Record::Step(record));
         for op in &stage.after_each {
             env.apply(op).map_err(fail(*executed))?;
