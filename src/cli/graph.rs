@@ -5,7 +5,8 @@ use std::io::Write;
 use super::prepare::{self, Prepared};
 use super::{CmdResult, GraphArgs, GraphFormat};
 use crate::agent::Agent;
-use crate::experiment::run::{RunOptions, run_stages};
+use crate::experiment::run::RunOptions;
+use crate::experiment::sim::simulate;
 use crate::output::dot;
 use crate::world::World;
 
@@ -15,21 +16,21 @@ pub fn run(args: &GraphArgs) -> CmdResult {
         config,
         memory,
     } = prepare::prepare(&args.file, &args.agent)?;
-    let mut world = World::new(&scenario, args.agent.seed);
-    let spec = crate::body::Body::spec(&world).clone();
     let agent = match memory {
         // A saved memory is shown as it is: nothing is run.
-        Some(m) => Agent::with_memory(config, spec, m),
+        Some(m) => {
+            let world = World::new(&scenario, args.agent.seed);
+            Agent::with_memory(config, crate::body::Body::spec(&world).clone(), m)
+        }
         None => {
-            let mut agent = Agent::new(config, spec);
-            run_stages(
-                &scenario.stages,
-                &mut agent,
-                &mut world,
+            simulate(
+                &scenario,
+                config,
+                None,
+                args.agent.seed,
                 &RunOptions::default(),
-                &mut |_| {},
-            )?;
-            agent
+            )?
+            .0
         }
     };
     let graph = agent.graph();

@@ -8,14 +8,13 @@ use serde::Serialize;
 use super::prepare::{self, Prepared};
 use super::run::OutputError;
 use super::{CmdResult, Failure, SweepArgs};
-use crate::agent::Agent;
 use crate::agent::config::{AgentConfig, Weights};
-use crate::experiment::run::{RunOptions, run_stages};
+use crate::experiment::run::RunOptions;
+use crate::experiment::sim::simulate;
 use crate::experiment::trace::{Record, StepRecord};
 use crate::experiment::weights;
 use crate::model::{EntityKind, Scenario};
 use crate::output::plot::{self, Chart, Series};
-use crate::world::World;
 
 /// One point of the sweep and what the agent did there.
 #[derive(Debug, Serialize)]
@@ -59,19 +58,22 @@ pub fn run(args: &SweepArgs) -> CmdResult {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let results: Vec<PointResult> = results.into_iter().collect::<Result<_, _>>()?;
-    let mut out = std::io::stdout().lock();
-    if args.json {
-        for r in &results {
-            let _ = writeln!(out, "{}", serde_json::to_string(r).unwrap_or_default());
-        }
-    } else {
-        let _ = write!(out, "{}", table(&scenario, &axes, &results));
-    }
+    let mut results: Vec<PointResult> = results.into_iter().collect::<Result<_, _>>()?;
     if let Some(path) = &args.plot {
         let chart = sweep_chart(&scenario, &axes, &results, &args.file);
         let svg = plot::render_svg(&chart)?;
         std::fs::write(path, svg).map_err(|e| OutputError::new(path, e))?;
+    }
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        for r in &mut results {
+            if !args.candidates {
+                r.steps.iter_mut().for_each(|s| s.candidates.clear());
+            }
+            let _ = writeln!(out, "{}", serde_json::to_string(r).unwrap_or_default());
+        }
+    } else {
+        let _ = write!(out, "{}", table(&scenario, &axes, &results));
     }
     Ok(())
 }
@@ -102,32 +104,18 @@ fn run_point(
 ) -> Result<PointResult, Failure> {
     let mut config = config.clone();
     config.weights = w;
-    let mut world = World::new(scenario, args.agent.seed);
-    let spec = crate::body::Body::spec(&world).clone();
-    let mut agent = match memory {
-        Some(m) => Agent::with_memory(config, spec, m),
-        None => Agent::new(config, spec),
-    };
-    let mut steps = Vec::new();
     let options = RunOptions {
         candidates: args.candidates || args.plot.is_some(),
         stop: None,
     };
-    run_stages(
-        &scenario.stages,
-        &mut agent,
-        &mut world,
-        &options,
-        &mut |r| {
-            if let Record::Step(s) = r {
-                steps.push(s.clone());
-            }
-        },
-    )?;
-    if !args.candidates {
-        // Candidates were only kept for the plot.
-        let _ = &mut steps;
-    }
+    let (_, records) = simulate(scenario, config, memory, args.agent.seed, &options)?;
+    let steps = records
+        .into_iter()
+        .filter_map(|r| match r {
+            Record::Step(s) => Some(s),
+            Record::StageEnd(_) => None,
+        })
+        .collect();
     Ok(PointResult { weights: w, steps })
 }
 

@@ -24,3 +24,29 @@ impl Environment for World {
         World::state(self)
     }
 }
+
+/// Run a scenario's stages in the simulator with a given agent configuration: what `dps run`,
+/// `dps sweep`, `dps graph` and the experiment tests all do.
+pub fn simulate(
+    scenario: &crate::model::Scenario,
+    config: crate::agent::config::AgentConfig,
+    memory: Option<crate::agent::Memory>,
+    seed: u64,
+    options: &super::run::RunOptions,
+) -> Result<(crate::agent::Agent, Vec<super::trace::Record>), super::run::RunError> {
+    let mut world = World::new(scenario, seed);
+    let spec = Body::spec(&world).clone();
+    let mut agent = match memory {
+        Some(m) => crate::agent::Agent::with_memory(config, spec, m),
+        None => crate::agent::Agent::new(config, spec),
+    };
+    let mut records = Vec::new();
+    super::run::run_stages(
+        &scenario.stages,
+        &mut agent,
+        &mut world,
+        options,
+        &mut |r| records.push(r.clone()),
+    )?;
+    Ok((agent, records))
+}

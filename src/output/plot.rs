@@ -134,14 +134,20 @@ fn draw<DB: DrawingBackend>(
     if x0 > x1 {
         (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
     }
-    let pad_x = ((x1 - x0) * 0.03).max(0.5);
+    let pad_x = if x1 > x0 { (x1 - x0) * 0.04 } else { 0.5 };
     let pad_y = ((y1 - y0) * 0.08).max(0.05);
+    // Head room above the data for the legend, one line per highlighted series.
+    let legend_lines = chart.series.iter().filter(|s| s.highlighted).count() + 1;
+    let head = (y1 - y0 + 2.0 * pad_y) * (0.055 * legend_lines as f64).min(0.8);
     let mut ctx = ChartBuilder::on(root)
         .caption(&chart.title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(56)
-        .build_cartesian_2d((x0 - pad_x)..(x1 + pad_x), (y0 - pad_y)..(y1 + pad_y))?;
+        .build_cartesian_2d(
+            (x0 - pad_x)..(x1 + pad_x),
+            (y0 - pad_y)..(y1 + pad_y + head),
+        )?;
     ctx.configure_mesh()
         .x_desc(chart.x_label.as_str())
         .y_desc(chart.y_label.as_str())
@@ -178,6 +184,17 @@ fn draw<DB: DrawingBackend>(
             }
             first = false;
         }
+        // A dot on every point, so that a candidate scored only once is still visible.
+        let dot = ShapeStyle {
+            color: colour.to_rgba(),
+            filled: true,
+            stroke_width: 1,
+        };
+        ctx.draw_series(
+            s.points
+                .iter()
+                .map(|&p| Circle::new(p, if s.highlighted { 3 } else { 2 }, dot)),
+        )?;
     }
     ctx.draw_series(chart.marks.iter().map(|&(x, y)| {
         Circle::new(
