@@ -103,6 +103,10 @@ pub struct RunArgs {
     /// With `--hardware`: print the Bottles that would be sent, without a robot.
     #[arg(long, requires = "hardware")]
     pub dry_run: bool,
+    /// Run only these stages (repeatable), e.g. `--stage exploit --memory-in play.json` to
+    /// run the second stage in a second invocation.
+    #[arg(long = "stage", value_name = "NAME")]
+    pub stages: Vec<String>,
     /// Print only the summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -200,6 +204,10 @@ pub fn main() -> i32 {
                 .cloned()
                 .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown panic".into());
+            // `dps run … | head`: the reader went away; stop quietly as Unix tools do.
+            if msg.contains("failed printing to stdout") {
+                return 0;
+            }
             eprintln!(
                 "error[dps::internal]: internal error: {msg}\n  help: this is a bug in dps; please report it with the input that caused it"
             );

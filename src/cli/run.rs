@@ -46,13 +46,42 @@ pub fn run(args: &RunArgs) -> CmdResult {
             "--hardware `{name}`: running on a robot is not available in this build"
         )));
     }
+    let stages = selected_stages(&scenario.stages, &args.stages)?;
     let mut world = World::new(&scenario, args.agent.seed);
     let spec = crate::body::Body::spec(&world).clone();
     let mut agent = match memory {
         Some(m) => Agent::with_memory(config, spec, m),
         None => Agent::new(config, spec),
     };
-    play(&scenario.stages, &mut agent, &mut world, args)
+    play(&stages, &mut agent, &mut world, args)
+}
+
+/// `--stage NAME...`: the named stages in scenario order; an unknown name is a usage error.
+pub fn selected_stages(
+    all: &[crate::model::Stage],
+    names: &[String],
+) -> Result<Vec<crate::model::Stage>, Failure> {
+    if names.is_empty() {
+        return Ok(all.to_vec());
+    }
+    for n in names {
+        if !all.iter().any(|s| &s.name == n) {
+            let known: Vec<String> = all.iter().map(|s| format!("`{}`", s.name)).collect();
+            return Err(Failure::Usage(format!(
+                "--stage: the scenario has no stage `{n}`; its stages are {}",
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                }
+            )));
+        }
+    }
+    Ok(all
+        .iter()
+        .filter(|s| names.contains(&s.name))
+        .cloned()
+        .collect())
 }
 
 /// Run the stages on an environment and write everything the user asked for. Shared by the

@@ -66,7 +66,7 @@ pub fn run_stages(
     options: &RunOptions,
     sink: &mut dyn FnMut(&Record),
 ) -> Result<(), RunError> {
-    let mut executed: u32 = 0;
+    let mut executed = u32::try_from(agent.memory().time).unwrap_or(u32::MAX);
     for stage in stages {
         run_stage(stage, agent, env, options, &mut executed, sink)?;
     }
