@@ -55,7 +55,11 @@ fn experiment_2_drops_the_cube_in_play_and_exploits_the_four_schema_chain() {
     for seed in [0, 1, 7, 42, 1234] {
         let records = run(&s, s.agent.clone(), seed);
         let (n, reason) = stage_end(&records, "play");
-        assert_eq!(reason, EndReason::Condition, "seed {seed}: play never dropped the cube");
+        assert_eq!(
+            reason,
+            EndReason::Condition,
+            "seed {seed}: play never dropped the cube"
+        );
         assert!(n <= 100, "seed {seed}");
         let exploit = steps(&records, "exploit");
         let first = exploit[0];
@@ -72,8 +76,16 @@ fn experiment_2_drops_the_cube_in_play_and_exploits_the_four_schema_chain() {
             "seed {seed}: the cube should be gone: {:?}",
             first.world
         );
-        assert!(steps(&records, "play").last().is_some_and(|s| !s.world.contains_key("cube")));
-        assert_eq!(stage_end(&records, "exploit"), (1, EndReason::Condition), "seed {seed}");
+        assert!(
+            steps(&records, "play")
+                .last()
+                .is_some_and(|s| !s.world.contains_key("cube"))
+        );
+        assert_eq!(
+            stage_end(&records, "exploit"),
+            (1, EndReason::Condition),
+            "seed {seed}"
+        );
     }
 }
 
@@ -102,7 +114,11 @@ fn table_2_row(name: &str, model: ExcitationModel) -> Vec<(f64, bool)> {
             // The familiar red cube is at (1, 3), the novel object at (3, 1) (CONTRACT).
             let to_familiar = first.actions.first().is_some_and(|a| a == "reach 1 3");
             let to_novel = first.actions.first().is_some_and(|a| a == "reach 3 1");
-            assert!(to_familiar || to_novel, "{name} ω1={w1}: {:?}", first.actions);
+            assert!(
+                to_familiar || to_novel,
+                "{name} ω1={w1}: {:?}",
+                first.actions
+            );
             (w1, to_familiar)
         })
         .collect()
@@ -141,8 +157,14 @@ fn table_2_with_the_paper_model_flips_later_the_more_the_objects_differ() {
         .map(|n| table_2_row(n, ExcitationModel::Paper))
         .collect();
     for (name, row) in EXP_1A.iter().zip(&rows) {
-        assert!(!row[0].1, "{name}: the novel object must win at ω1 = 0.5: {row:?}");
-        assert!(row[4].1, "{name}: the familiar object must win at ω1 = 0.9: {row:?}");
+        assert!(
+            !row[0].1,
+            "{name}: the novel object must win at ω1 = 0.5: {row:?}"
+        );
+        assert!(
+            row[4].1,
+            "{name}: the familiar object must win at ω1 = 0.9: {row:?}"
+        );
     }
     let flips: Vec<f64> = rows.iter().map(|r| flip(r)).collect();
     // Two matching properties (identical) ≤ one (blue cube, red ball) ≤ none (blue ball),
@@ -161,7 +183,9 @@ fn switches(w4: f64) -> usize {
     let records = run(&s, config, 0);
     let play = steps(&records, "play");
     assert_eq!(play.len(), 10);
-    play.windows(2).filter(|w| w[0].actions != w[1].actions).count()
+    play.windows(2)
+        .filter(|w| w[0].actions != w[1].actions)
+        .count()
 }
 
 #[test]

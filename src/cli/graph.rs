@@ -33,7 +33,10 @@ pub fn run(args: &GraphArgs) -> CmdResult {
             .0
         }
     };
-    let graph = agent.graph();
+    let mut graph = agent.graph();
+    if !args.all {
+        dot::prune_unused_bootstrap(&mut graph);
+    }
     let text = match args.format {
         GraphFormat::Dot => dot::to_dot(&graph),
         GraphFormat::Json => dot::to_json(&graph),

@@ -142,6 +142,9 @@ pub struct GraphArgs {
     pub file: PathBuf,
     #[arg(long, value_enum, default_value_t = GraphFormat::Dot)]
     pub format: GraphFormat,
+    /// Also show bootstrap schemas that were never executed.
+    #[arg(long)]
+    pub all: bool,
     #[command(flatten)]
     pub agent: AgentArgs,
 }

@@ -116,11 +116,13 @@ fn offset_of(text: &str, line: usize, column: usize) -> usize {
 
 /// Write the memory atomically: to a temporary file beside it, then renamed, so an interrupted
 /// write never leaves a half-written memory (and never destroys the previous one).
-pub fn write_memory(path: &Path, memory: &Memory) -> Result<(), MemoryError> {
+pub fn write_memory(path: &Path, memory: &Memory) -> Result<(), Box<MemoryError>> {
     let shown = path.display().to_string();
-    let fail = |e: &dyn std::fmt::Display| MemoryError::Write {
-        path: shown.clone(),
-        reason: e.to_string(),
+    let fail = |e: &dyn std::fmt::Display| {
+        Box::new(MemoryError::Write {
+            path: shown.clone(),
+            reason: e.to_string(),
+        })
     };
     let json = serde_json::to_string_pretty(memory).map_err(|e| fail(&e))?;
     let tmp = path.with_extension("dps-tmp");

@@ -140,7 +140,7 @@ pub fn play(
     if let Some(path) = &args.memory_out
         && let Err(e) = prepare::write_memory(path, agent.memory())
     {
-        failures.push(e.into());
+        failures.push(miette::Report::new(*e));
     }
     if let Some(e) = trace_error {
         failures.push(e.into());

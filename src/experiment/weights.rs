@@ -89,7 +89,7 @@ pub fn parse_axis(spec: &str) -> Result<(String, Vec<f64>), WeightError> {
     let name = name.trim().to_string();
     set(&mut Weights::default(), &name, start)?;
     set(&mut Weights::default(), &name, stop)?;
-    if !(step > 0.0) || stop < start {
+    if step.is_nan() || step <= 0.0 || stop < start {
         return Err(WeightError(format!(
             "in `{spec}` the step must be positive and STOP at least START"
         )));

@@ -65,6 +65,21 @@ fn listed(title: &str, items: &[String]) -> String {
     s
 }
 
+/// Leave out the bootstrap schemas that were never executed: in a 5 × 5 grid they are 25
+/// unconnected reaches that bury what was learned. `dps graph --all` keeps them.
+pub fn prune_unused_bootstrap(graph: &mut SchemaGraph) {
+    let unused: std::collections::BTreeSet<String> = graph
+        .nodes
+        .iter()
+        .filter(|n| n.bootstrap && n.activations == 0)
+        .map(|n| n.id.clone())
+        .collect();
+    graph.nodes.retain(|n| !unused.contains(&n.id));
+    graph
+        .edges
+        .retain(|e| !unused.contains(&e.from) && !unused.contains(&e.to));
+}
+
 /// Render the graph as a DOT document that `dot -Tsvg` lays out.
 pub fn to_dot(graph: &SchemaGraph) -> String {
     let mut g: DiGraph<Node, Edge> = DiGraph::new();
