@@ -351,11 +351,12 @@ fn two_rules_setting_one_property_differently_are_a_conflict() {
         inner.code().map(|c| c.to_string()).as_deref(),
         Some("dps::world::rule_conflict")
     );
+    let msg = inner.to_string();
     assert!(
-        e.message.contains("`grasp_closes`") && e.message.contains("`stubborn`"),
-        "{}",
-        e.message
+        msg.contains("`grasp_closes`") && msg.contains("`stubborn`"),
+        "{msg}"
     );
+    assert_eq!(e.message, "the world could not carry out `grasp`");
     // One span per rule: grasp_closes is in std::grid, so its span is a related note there.
     let here = inner.labels().map(|l| l.count()).unwrap_or(0);
     let related: usize = inner

@@ -23,7 +23,9 @@ pub fn run(args: &super::SimulateArgs) -> CmdResult {
     println!("initially");
     print_state(&mut world)?;
     for c in &calls {
-        world.act(c)?;
+        world
+            .perform(c)
+            .map_err(|p| Failure::Diagnostics(vec![miette::Report::new(*p)]))?;
         println!("\nafter {c}");
         print_state(&mut world)?;
     }

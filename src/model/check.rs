@@ -699,6 +699,7 @@ impl Checker<'_> {
         }
         let mut props = BTreeMap::new();
         let mut ok = true;
+        let mut unknown_given = false;
         for pi in &e.props {
             if props.contains_key(&pi.name.name) {
                 self.problems.push(
@@ -726,6 +727,7 @@ impl Checker<'_> {
                     pi.name.name
                 )));
                 ok = false;
+                unknown_given = true;
                 continue;
             };
             match self.literal_for(&def, &pi.value) {
@@ -763,7 +765,8 @@ impl Checker<'_> {
                 }
                 // Properties without a default must be given by every object; a body need not
                 // have object properties such as colour.
-                None if kind == EntityKind::Object => {
+                // After a misspelt property, the missing one is most likely that one.
+                None if kind == EntityKind::Object && !unknown_given => {
                     self.problems.push(Problem::at("dps::check::missing_property", format!("`{}` has no `{name}`", e.name.name), e.name.span, format!("`{name}` is missing")).help(format!("give it `{name}: …`, or declare a default with `property {name}: … = …`")));
                     ok = false;
                 }
@@ -2289,8 +2292,19 @@ impl Checker<'_> {
                 .help("add e.g. `success \"[ack]\"`"),
             );
         }
+        let attempted: Vec<&str> = h
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                HwItemRef::Action { action, .. } => Some(action.name.as_str()),
+                _ => None,
+            })
+            .collect();
         for a in &world.actions {
-            if !prof.actions.contains_key(&a.spec.name) {
+            // A mapping that failed to check was reported already.
+            if !prof.actions.contains_key(&a.spec.name)
+                && !attempted.contains(&a.spec.name.as_str())
+            {
                 self.problems.push(
                     Problem::at(
                         "dps::check::unmapped_action",

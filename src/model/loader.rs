@@ -30,7 +30,7 @@ struct Loader {
     ordered: Vec<(FileId, ast::File)>,
     done: BTreeMap<Key, FileId>,
     /// The chain of imports being loaded: (module, the `use` that led to it).
-    stack: Vec<(Key, Option<Span>)>,
+    stack: Vec<(Key, Option<Span>, String)>,
 }
 
 pub fn load(root: Root) -> Result<Scenario, Diagnostics> {
@@ -185,7 +185,12 @@ impl Loader {
                 )),
             );
         }
-        self.stack.push((key.clone(), via));
+        let shown = self
+            .sources
+            .get(id)
+            .map(|f| f.name.clone())
+            .unwrap_or_default();
+        self.stack.push((key.clone(), via, shown));
         for item in &file.items {
             let ast::Item::Use(u) = item else { continue };
             self.import(u, &dir);
@@ -196,28 +201,34 @@ impl Loader {
     }
 
     fn import(&mut self, u: &ast::Use, dir: &Path) {
-        let (key, name) = match &u.target {
-            ast::UseTarget::Std(n) => (Key::Std(n.clone()), format!("std::{n}")),
+        let key = match &u.target {
+            ast::UseTarget::Std(n) => Key::Std(n.clone()),
             ast::UseTarget::Path(p) => {
                 let full = dir.join(p);
-                let canon = full.canonicalize().unwrap_or_else(|_| full.clone());
-                (Key::File(canon), p.clone())
+                Key::File(full.canonicalize().unwrap_or(full))
             }
         };
-        if let Some(pos) = self.stack.iter().position(|(k, _)| *k == key) {
-            // A cycle: show each `use` from the first module back to itself.
+        if let Some(pos) = self.stack.iter().position(|(k, _, _)| *k == key) {
+            // A cycle: name every module on it, and point at each `use` in order.
+            let names: Vec<String> = self.stack[pos..]
+                .iter()
+                .map(|(_, _, n)| format!("`{n}`"))
+                .collect();
+            let first = names.first().cloned().unwrap_or_default();
             let mut p = Problem::at(
                 "dps::load::import_cycle",
-                format!("`{name}` imports itself through a cycle"),
+                format!("import cycle: {} → {first}", names.join(" → ")),
                 u.span,
-                "this import closes the cycle",
+                format!("imports {first} again"),
             )
-            .help("move what both modules need into a third module that both import");
-            for (_, via) in self.stack[pos + 1..].iter() {
+            .help(
+                "move what the modules on the cycle share into a module that imports none of them",
+            );
+            for (step, (_, via, n)) in self.stack[pos + 1..].iter().enumerate() {
                 if let Some(s) = via {
                     p = p.with_related(Problem::at(
                         "dps::load::import_cycle",
-                        "imported here, as a step of the cycle",
+                        format!("step {} of the cycle: `{n}` is imported here", step + 1),
                         *s,
                         "step of the cycle",
                     ));
@@ -270,6 +281,10 @@ impl Loader {
                     }
                     Err(mut p) => {
                         p = p.label(u.span, "imported here");
+                        p.help = Some(
+                            "an import is resolved from the folder of the file that imports it"
+                                .into(),
+                        );
                         self.problems.push(p);
                     }
                 }

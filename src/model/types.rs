@@ -26,13 +26,14 @@ pub enum Ty {
 
 impl fmt::Display for Ty {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // Worded so that "a {ty}" reads right in every message.
         f.write_str(match self {
             Ty::Symbol => "symbol",
-            Ty::Int => "int",
-            Ty::Float => "float",
+            Ty::Int => "whole number",
+            Ty::Float => "number",
             Ty::Bool => "bool",
             Ty::Position => "position",
-            Ty::Entity => "entity",
+            Ty::Entity => "reference to an entity",
         })
     }
 }

@@ -591,7 +591,8 @@ impl World {
                             let (Some(Val::Entity(t)), Some(v)) =
                                 (self.eval(target, &env), self.eval(value, &env))
                             else {
-                                failure.get_or_insert_with(|| Box::new(Problem::at("dps::world::eval", format!("rule `{}` could not compute its effect", r.name), *span, "this effect").help("an arithmetic overflow or a division by zero; check the rule")));
+                                failure.get_or_insert_with(|| Box::new(Problem::at("dps::world::eval", format!("rule `{}` could not compute its effect", r.name), *span, "this effect").help("an arithmetic overflow or a division by zero; check the rule")
+                                        .resolve(&self.sources)));
                                 continue;
                             };
                             let v = coerce(v, self.model.properties.get(prop).map(|p| p.ty));
@@ -713,6 +714,15 @@ fn coerce(v: Val, ty: Option<crate::model::Ty>) -> Val {
     }
 }
 
+impl World {
+    /// Carry out one action, with the world's own diagnostic on failure (what `dps simulate`
+    /// prints); [`Body::act`] wraps the same in a [`BodyError`].
+    pub fn perform(&mut self, call: &ActionCall) -> Result<(), WorldError> {
+        check_call(&self.spec, call).map_err(Box::new)?;
+        self.step(call)
+    }
+}
+
 impl Body for World {
     fn spec(&self) -> &BodySpec {
         &self.spec
@@ -742,8 +752,7 @@ impl Body for World {
             );
         }
         self.step(call).map_err(|p| {
-            let msg = p.message.clone();
-            BodyError::from_diagnostic(msg, *p)
+            BodyError::from_diagnostic(format!("the world could not carry out `{call}`"), *p)
         })?;
         Ok(Performed::Done)
     }
