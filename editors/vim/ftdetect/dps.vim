@@ -1,0 +1,2 @@
+" .dps scenario files of dps (Dev-PSchema)
+autocmd BufRead,BufNewFile *.dps setfiletype dps
