@@ -187,7 +187,7 @@ fn experiment_2_icub_uses_gaze_parameters_tolerance_and_hardware() {
     // The bootstrap reach to cell (1, 3) aims at gaze (25, 75).
     assert!(s.agent.bootstrap.iter().any(|b| b.action
         == ActionCall::new("reach", vec![Value::Float(25.0), Value::Float(75.0)])
-        && b.post[0].get("gaze_x") == Some(&Value::Int(25))));
+        && b.post[0].get("gaze_x") == Some(&Value::Float(25.0))));
 
     let sandbox = s.hardware_profile("sandbox").expect("sandbox profile");
     assert_eq!(sandbox.command_port, "/sandbox/ActionsCommand:i");

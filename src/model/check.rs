@@ -1849,9 +1849,33 @@ impl Checker<'_> {
                         .push(pr.help_or("expect only properties the sensor reports"));
                     continue;
                 }
-                if let Some(x) = self.expr(e, &scope) {
-                    fields.push((n.name.clone(), x));
+                let Some(x) = self.expr(e, &scope) else {
+                    continue;
+                };
+                // The expected value must be of the type the sensor reports; a number the sensor
+                // reports as a float (computed or noisy) is expected as a float.
+                let reported = sensor.and_then(|s| s.fields.iter().find(|f| f.name == n.name));
+                let as_float =
+                    reported.is_some_and(|f| f.value.ty == Ty::Float || f.noise.is_some());
+                if let Some(f) = reported {
+                    let fits = f.value.ty == x.ty || (numeric(f.value.ty) && numeric(x.ty));
+                    if !fits {
+                        self.problems.push(
+                            Problem::at(
+                                "dps::check::type",
+                                format!(
+                                    "sensor `{}` reports `{}` as a {}, not a {}",
+                                    p.sensor.name, n.name, f.value.ty, x.ty
+                                ),
+                                e.span,
+                                format!("a {}", x.ty),
+                            )
+                            .help(format!("expect a {} here", f.value.ty)),
+                        );
+                        continue;
+                    }
                 }
+                fields.push((n.name.clone(), x, as_float));
             }
             patterns.push((p.sensor.name.clone(), body.unwrap_or(false), fields));
         }
@@ -1896,10 +1920,12 @@ impl Checker<'_> {
             let mut post = Vec::new();
             for (sensor, body, fields) in &patterns {
                 let mut props = BTreeMap::new();
-                for (n, e) in fields {
-                    if let Some(v) = crate::world::eval_param_expr(e, &env)
-                        .and_then(|v| crate::world::to_observed(&v))
-                    {
+                for (n, e, as_float) in fields {
+                    let v = crate::world::eval_param_expr(e, &env).map(|v| match v {
+                        Val::Int(i) if *as_float => Val::Float(i as f64),
+                        v => v,
+                    });
+                    if let Some(v) = v.and_then(|v| crate::world::to_observed(&v)) {
                         props.insert(n.clone(), v);
                     }
                 }
