@@ -412,3 +412,22 @@ fn icub_reach_aims_by_gaze_coordinates() {
     act(&mut w, "release");
     assert!(!w.state().contains_key("ball"));
 }
+
+#[test]
+fn stage_conditions_may_bind_entities() {
+    let s = load_str(
+        "t.dps",
+        &format!("{EXP2}\nexperiment {{ stage s {{ until object o, o.held; at most 3 }} stage t {{ until no object o where o.colour == red; at most 3 }} }}"),
+    )
+    .unwrap();
+    let held = s.stages[0].until.clone().unwrap();
+    let no_red = s.stages[1].until.clone().unwrap();
+    let mut w = World::new(&s, 0);
+    assert!(!w.holds(&held) && !w.holds(&no_red));
+    act(&mut w, "reach 1 3");
+    act(&mut w, "grasp");
+    assert!(w.holds(&held) && !w.holds(&no_red));
+    act(&mut w, "reach 3 1");
+    act(&mut w, "release");
+    assert!(!w.holds(&held) && w.holds(&no_red));
+}

@@ -2013,14 +2013,12 @@ impl Checker<'_> {
                                             *sp,
                                             "second `until`",
                                         )
-                                        .help("join them with `and` or `or`"),
+                                        .help("give one `until`; join conditions with `,` (all hold) or `or`"),
                                     );
                                     continue;
                                 }
                                 let mut scope = Scope::default();
-                                let clause = ast::Clause::Test(e.clone());
-                                let c =
-                                    self.condition(std::slice::from_ref(&clause), &mut scope, *sp);
+                                let c = self.condition(e, &mut scope, *sp);
                                 st.until = Some(c);
                             }
                             ast::StageItem::AfterEach(ops, _) => {

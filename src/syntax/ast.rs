@@ -323,7 +323,8 @@ pub struct StageDecl {
 pub enum StageItem {
     Run((String, Span), Span),
     AtMost((String, Span), Span),
-    Until(Expr, Span),
+    /// `until` a condition (binders allowed: `until no object o where o.held`).
+    Until(Vec<Clause>, Span),
     AfterEach(Vec<StageOpDecl>, Span),
     Op(StageOpDecl),
 }

@@ -1175,8 +1175,8 @@ fn stage(cx: &Cx, p: P) -> StageDecl {
                 }
             }
             Rule::until => {
-                if let Some(e) = q.into_inner().nth(1) {
-                    items.push(StageItem::Until(expr(cx, e), qs));
+                if let Some(c) = q.into_inner().nth(1) {
+                    items.push(StageItem::Until(clauses(cx, c), qs));
                 }
             }
             Rule::after_each => {

@@ -566,14 +566,7 @@ impl World {
         let mut removes: Vec<usize> = Vec::new();
         let mut emits: Vec<(String, Vec<FieldDef>, Env)> = Vec::new();
         let mut failure: Option<WorldError> = None;
-        let rules: Vec<_> = self
-            .model
-            .rules
-            .iter()
-            .filter(|r| r.action == call.name)
-            .cloned()
-            .collect();
-        for r in &rules {
+        for r in self.model.rules.iter().filter(|r| r.action == call.name) {
             let mut found: Vec<Env> = Vec::new();
             self.matches(&r.cond, &call.args, &mut |env| {
                 found.push(env.clone());
@@ -730,7 +723,8 @@ impl Body for World {
 
     fn perceive(&mut self) -> Result<Vec<Observation>, BodyError> {
         let mut out = Vec::new();
-        let sensors = self.model.sensors.clone();
+        // Taken out for the loop so that noise can draw from the generator; put back below.
+        let sensors = std::mem::take(&mut self.model.sensors);
         for s in &sensors {
             let mut envs = Vec::new();
             self.matches(&s.cond, &[], &mut |env| {
@@ -741,6 +735,7 @@ impl Body for World {
                 out.push(self.observe(&s.name, s.body, &s.fields, &env));
             }
         }
+        self.model.sensors = sensors;
         out.append(&mut self.emitted);
         Ok(out)
     }
