@@ -232,6 +232,15 @@ pub const KEYWORDS: &[&str] = &[
     "most",
 ];
 
+/// The word starting at `pos`, if any.
+fn word_at(source: &str, pos: usize) -> Option<&str> {
+    let rest = source.get(pos..)?;
+    let end = rest
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(rest.len());
+    Some(&rest[..end])
+}
+
 /// Words after which a new name is declared.
 const DECLARERS: &[&str] = &[
     "object", "body", "rule", "sensor", "action", "property", "stage", "hardware", "top", "no",
@@ -415,9 +424,19 @@ fn syntax_problem(file: FileId, source: &str, e: pest::error::Error<Rule>) -> Pr
         1 => expected[0].clone(),
         n => format!("{} or {}", expected[..n - 1].join(", "), expected[n - 1]),
     };
-    let help = match construct {
-        Some(h) => h.to_string(),
-        None => format!("write {list} here"),
+    // A misspelt keyword: suggest the expected word it is closest to.
+    let words: Vec<&str> = expected
+        .iter()
+        .filter_map(|e| e.strip_prefix('`').and_then(|e| e.strip_suffix('`')))
+        .filter(|e| e.chars().all(|c| c.is_ascii_alphabetic()))
+        .collect();
+    let suggestion = word_at(source, start)
+        .filter(|w| !w.is_empty())
+        .and_then(|w| crate::model::closest_name(w, words.iter().copied()).filter(|s| *s != w));
+    let help = match (suggestion, construct) {
+        (Some(s), _) => format!("did you mean `{s}`?"),
+        (None, Some(h)) => h.to_string(),
+        (None, None) => format!("write {list} here"),
     };
     Problem::at(
         "dps::parse::syntax",
