@@ -68,8 +68,9 @@ fn every_failing_input_renders_its_diagnostics() {
         } else {
             "?"
         };
+        // `parse_syntax__eof`: a second input for the same code.
+        let rest = rest.split("__").next().unwrap_or_default();
         let code = format!("dps::{phase}::{rest}");
-        let code = code.trim_end_matches("_eof");
         assert!(
             out.contains(code),
             "{} does not show `{code}`:\n{out}",
