@@ -72,7 +72,7 @@ fn every_failing_input_renders_its_diagnostics() {
         let rest = rest.split("__").next().unwrap_or_default();
         let code = format!("dps::{phase}::{rest}");
         assert!(
-            out.contains(code),
+            out.contains(&code),
             "{} does not show `{code}`:\n{out}",
             path.display()
         );
