@@ -214,7 +214,16 @@ fn experiment_2_icub_uses_gaze_parameters_tolerance_and_hardware() {
         ])
     );
 
+    assert_eq!(sandbox.home, Some(vec![BottleItem::Word("home".into())]));
+
     let are = s.hardware_profile("icub-are").expect("icub-are profile");
+    assert_eq!(
+        are.home,
+        Some(vec![
+            BottleItem::Word("home".into()),
+            BottleItem::Word("all".into())
+        ])
+    );
     assert_eq!(are.command_port, "/actionsRenderingEngine/cmd:io");
     assert_eq!(are.success, ["[ack]"]);
     // ARE has no `release`.

@@ -2109,6 +2109,7 @@ impl Checker<'_> {
                 port: String::new(),
             },
             observations: Vec::new(),
+            home: None,
             span: h.name.span,
         };
         let before = self.problems.len();
@@ -2205,6 +2206,21 @@ impl Checker<'_> {
                                 span: *span,
                             },
                         );
+                    }
+                }
+                HwItemRef::Home(c, sp) => {
+                    if prof.home.is_some() {
+                        self.problems.push(
+                            Problem::at(
+                                "dps::check::duplicate",
+                                "the home command is given twice",
+                                *sp,
+                                "second `home`",
+                            )
+                            .help("give one `home sends \"…\"`"),
+                        );
+                    } else if let Some(items) = self.template(&c.0, c.1, &Scope::default()) {
+                        prof.home = Some(items);
                     }
                 }
                 HwItemRef::PerceiveRead(p, _) => {

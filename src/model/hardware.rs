@@ -145,7 +145,15 @@ pub struct HardwareProfile {
     pub timeout_s: f64,
     /// The command for each action (every action of the scenario has one).
     pub actions: BTreeMap<String, CommandTemplate>,
+    /// Where perceptions come from. Both shipped profiles read them in the sandbox's token
+    /// format: `observation name <n> Self_flag <0|1> <prop> <value> …`, one `observation`
+    /// group per observation; `Self_flag 1` is an observation of the body.
     pub perception: PerceptionSource,
+    /// How reply observations become the scenario's observations; a reply observation whose
+    /// name has no map is ignored.
     pub observations: Vec<ObservationMap>,
+    /// The command that puts the robot in its start pose (`home`, `home all`), sent when a
+    /// run starts and when a stage resets the world; `None` if the profile has none.
+    pub home: Option<Vec<BottleItem>>,
     pub span: Span,
 }

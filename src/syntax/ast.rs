@@ -362,6 +362,8 @@ pub enum HwItem {
         template: (String, Span),
         span: Span,
     },
+    /// `home sends "…"`: the command that puts the robot in its start pose.
+    Home((String, Span), Span),
     PerceiveRead((String, Span), Span),
     PerceiveSend((String, Span), Span),
     Observe {

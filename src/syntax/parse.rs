@@ -1278,6 +1278,7 @@ fn hw_item(cx: &Cx, p: P) -> Option<HwItem> {
                 span,
             }
         }
+        Rule::hw_home => HwItem::Home(p.into_inner().nth(1).map(|x| string_in(cx, x))?, span),
         Rule::hw_perceive => {
             let q = p.into_inner().next()?;
             let is_read = q.as_rule() == Rule::perceive_read;

@@ -11,7 +11,7 @@ syn keyword dpsDeclaration grid property body object sensor action rule agent ex
 syn keyword dpsRule on when set remove emit top no at for where in each cell noise add reset until run after most
 syn keyword dpsOperatorWord and or not
 syn keyword dpsAgent weights excitation chain limit motor program successes tolerance bootstrap expect
-syn keyword dpsHardware port commands status sensors success failure pending timeout perceive read send sends observe as from
+syn keyword dpsHardware port commands status sensors success failure pending timeout home perceive read send sends observe as from
 syn keyword dpsType symbol bool position int float column row
 syn keyword dpsBoolean true false
 syn match dpsHeader "^\s*dps\s\+[0-9.]\+"
