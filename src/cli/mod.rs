@@ -63,6 +63,9 @@ pub struct SimulateArgs {
     /// An action to run, e.g. `--do "reach 2 2"`; repeat for a sequence.
     #[arg(long = "do", value_name = "ACTION")]
     pub actions: Vec<String>,
+    /// Seed for sensor noise; same seed, same readings.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
 }
 
 /// Options shared by every command that runs the agent.

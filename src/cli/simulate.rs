@@ -7,7 +7,7 @@ use crate::world::{World, parse_action};
 
 pub fn run(args: &super::SimulateArgs) -> CmdResult {
     let scenario = crate::model::load(&args.file).map_err(|d| Failure::Diagnostics(d.into()))?;
-    let mut world = World::new(&scenario, 0);
+    let mut world = World::new(&scenario, args.seed);
     // Check every action before running any, so that a typo in the last one costs nothing.
     let mut calls = Vec::new();
     let mut bad = Vec::new();
