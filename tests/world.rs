@@ -351,11 +351,12 @@ fn two_rules_setting_one_property_differently_are_a_conflict() {
         inner.code().map(|c| c.to_string()).as_deref(),
         Some("dps::world::rule_conflict")
     );
+    let msg = inner.to_string();
     assert!(
-        e.message.contains("`grasp_closes`") && e.message.contains("`stubborn`"),
-        "{}",
-        e.message
+        msg.contains("`grasp_closes`") && msg.contains("`stubborn`"),
+        "{msg}"
     );
+    assert_eq!(e.message, "the world could not carry out `grasp`");
     // One span per rule: grasp_closes is in std::grid, so its span is a related note there.
     let here = inner.labels().map(|l| l.count()).unwrap_or(0);
     let related: usize = inner
@@ -410,4 +411,23 @@ fn icub_reach_aims_by_gaze_coordinates() {
     act(&mut w, "reach 75 25");
     act(&mut w, "release");
     assert!(!w.state().contains_key("ball"));
+}
+
+#[test]
+fn stage_conditions_may_bind_entities() {
+    let s = load_str(
+        "t.dps",
+        &format!("{EXP2}\nexperiment {{ stage s {{ until object o, o.held; at most 3 }} stage t {{ until no object o where o.colour == red; at most 3 }} }}"),
+    )
+    .unwrap();
+    let held = s.stages[0].until.clone().unwrap();
+    let no_red = s.stages[1].until.clone().unwrap();
+    let mut w = World::new(&s, 0);
+    assert!(!w.holds(&held) && !w.holds(&no_red));
+    act(&mut w, "reach 1 3");
+    act(&mut w, "grasp");
+    assert!(w.holds(&held) && !w.holds(&no_red));
+    act(&mut w, "reach 3 1");
+    act(&mut w, "release");
+    assert!(!w.holds(&held) && w.holds(&no_red));
 }

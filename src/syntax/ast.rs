@@ -323,7 +323,8 @@ pub struct StageDecl {
 pub enum StageItem {
     Run((String, Span), Span),
     AtMost((String, Span), Span),
-    Until(Expr, Span),
+    /// `until` a condition (binders allowed: `until no object o where o.held`).
+    Until(Vec<Clause>, Span),
     AfterEach(Vec<StageOpDecl>, Span),
     Op(StageOpDecl),
 }
@@ -361,6 +362,8 @@ pub enum HwItem {
         template: (String, Span),
         span: Span,
     },
+    /// `home sends "…"`: the command that puts the robot in its start pose.
+    Home((String, Span), Span),
     PerceiveRead((String, Span), Span),
     PerceiveSend((String, Span), Span),
     Observe {

@@ -566,14 +566,7 @@ impl World {
         let mut removes: Vec<usize> = Vec::new();
         let mut emits: Vec<(String, Vec<FieldDef>, Env)> = Vec::new();
         let mut failure: Option<WorldError> = None;
-        let rules: Vec<_> = self
-            .model
-            .rules
-            .iter()
-            .filter(|r| r.action == call.name)
-            .cloned()
-            .collect();
-        for r in &rules {
+        for r in self.model.rules.iter().filter(|r| r.action == call.name) {
             let mut found: Vec<Env> = Vec::new();
             self.matches(&r.cond, &call.args, &mut |env| {
                 found.push(env.clone());
@@ -591,7 +584,8 @@ impl World {
                             let (Some(Val::Entity(t)), Some(v)) =
                                 (self.eval(target, &env), self.eval(value, &env))
                             else {
-                                failure.get_or_insert_with(|| Box::new(Problem::at("dps::world::eval", format!("rule `{}` could not compute its effect", r.name), *span, "this effect").help("an arithmetic overflow or a division by zero; check the rule")));
+                                failure.get_or_insert_with(|| Box::new(Problem::at("dps::world::eval", format!("rule `{}` could not compute its effect", r.name), *span, "this effect").help("an arithmetic overflow or a division by zero; check the rule")
+                                        .resolve(&self.sources)));
                                 continue;
                             };
                             let v = coerce(v, self.model.properties.get(prop).map(|p| p.ty));
@@ -713,6 +707,15 @@ fn coerce(v: Val, ty: Option<crate::model::Ty>) -> Val {
     }
 }
 
+impl World {
+    /// Carry out one action, with the world's own diagnostic on failure (what `dps simulate`
+    /// prints); [`Body::act`] wraps the same in a [`BodyError`].
+    pub fn perform(&mut self, call: &ActionCall) -> Result<(), WorldError> {
+        check_call(&self.spec, call).map_err(Box::new)?;
+        self.step(call)
+    }
+}
+
 impl Body for World {
     fn spec(&self) -> &BodySpec {
         &self.spec
@@ -720,7 +723,8 @@ impl Body for World {
 
     fn perceive(&mut self) -> Result<Vec<Observation>, BodyError> {
         let mut out = Vec::new();
-        let sensors = self.model.sensors.clone();
+        // Taken out for the loop so that noise can draw from the generator; put back below.
+        let sensors = std::mem::take(&mut self.model.sensors);
         for s in &sensors {
             let mut envs = Vec::new();
             self.matches(&s.cond, &[], &mut |env| {
@@ -731,6 +735,7 @@ impl Body for World {
                 out.push(self.observe(&s.name, s.body, &s.fields, &env));
             }
         }
+        self.model.sensors = sensors;
         out.append(&mut self.emitted);
         Ok(out)
     }
@@ -742,8 +747,7 @@ impl Body for World {
             );
         }
         self.step(call).map_err(|p| {
-            let msg = p.message.clone();
-            BodyError::from_diagnostic(msg, *p)
+            BodyError::from_diagnostic(format!("the world could not carry out `{call}`"), *p)
         })?;
         Ok(Performed::Done)
     }
