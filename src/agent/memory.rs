@@ -59,6 +59,8 @@ pub struct Memory {
     pub(crate) stats: BTreeMap<StatKey, Stat>,
     /// Location properties (`x`, `y`): action parameters named like observed properties.
     pub(crate) location_props: BTreeSet<String>,
+    /// Parameter names by action (from the body spec; not saved), for naming variables.
+    pub(crate) param_names: BTreeMap<String, Vec<String>>,
     pub(crate) index: Index,
 }
 
@@ -80,6 +82,7 @@ impl From<MemoryData> for Memory {
             time: d.time,
             stats: d.stats.into_iter().collect(),
             location_props: d.location_props,
+            param_names: BTreeMap::new(),
             index: Index::default(),
         };
         for s in d.schemas {
@@ -150,6 +153,7 @@ impl Memory {
             time: 0,
             stats: BTreeMap::new(),
             location_props,
+            param_names: BTreeMap::new(),
             index: Index::default(),
         }
     }
@@ -189,9 +193,17 @@ impl Memory {
         self.stats.get(key)
     }
 
-    /// The schema with this action and conditions, if it is already stored.
+    /// The schema with this action and conditions, if it is already stored, or a generalised
+    /// schema of its shape that covers it.
     pub(crate) fn find(&self, s: &Schema) -> Option<SchemaId> {
-        self.index.by_content.get(&content_key(s)).copied()
+        if let Some(id) = self.index.by_content.get(&content_key(s)) {
+            return Some(*id);
+        }
+        let g = self
+            .index
+            .general_by_shape
+            .get(&shape_key(s, &self.location_props))?;
+        super::generalise::covers(self, self.schema(*g), s).then_some(*g)
     }
 
     /// Store a new schema and index it; returns its id.

@@ -119,6 +119,16 @@ impl Agent {
         if memory.location_props.is_empty() {
             memory.location_props = location_props(&spec);
         }
+        memory.param_names = spec
+            .actions
+            .iter()
+            .map(|a| {
+                (
+                    a.name.clone(),
+                    a.params.iter().map(|p| p.name.clone()).collect(),
+                )
+            })
+            .collect();
         let matcher = Matcher::new(&spec, config.tolerance);
         let mut agent = Agent {
             config,
