@@ -237,7 +237,7 @@ pub(crate) fn covers(mem: &Memory, g: &Schema, s: &Schema) -> bool {
     if g.action.name != s.action.name || g.action.args.len() != s.action.args.len() {
         return false;
     }
-    let matcher = super::schema::Matcher::new(&crate::body::BodySpec::default(), 0.0);
+    let matcher = &mem.matcher;
     let pre_obs: Vec<_> = s
         .pre
         .iter()
@@ -266,6 +266,5 @@ pub(crate) fn covers(mem: &Memory, g: &Schema, s: &Schema) -> bool {
             return true;
         }
     }
-    let _ = mem;
     false
 }

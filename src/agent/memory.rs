@@ -61,6 +61,8 @@ pub struct Memory {
     pub(crate) location_props: BTreeSet<String>,
     /// Parameter names by action (from the body spec; not saved), for naming variables.
     pub(crate) param_names: BTreeMap<String, Vec<String>>,
+    /// How values compare (tolerance, ranges), for the links and the indexes; not saved.
+    pub(crate) matcher: Matcher,
     pub(crate) index: Index,
 }
 
@@ -77,26 +79,16 @@ struct MemoryData {
 impl From<MemoryData> for Memory {
     fn from(d: MemoryData) -> Memory {
         let mut m = Memory {
-            schemas: Vec::new(),
+            schemas: d.schemas,
             chains: d.chains,
             time: d.time,
             stats: d.stats.into_iter().collect(),
             location_props: d.location_props,
             param_names: BTreeMap::new(),
+            matcher: Matcher::default(),
             index: Index::default(),
         };
-        for s in d.schemas {
-            m.schemas.push(s);
-            let id = SchemaId(m.schemas.len() as u32 - 1);
-            m.index_schema(id);
-        }
-        // Edges need every schema indexed first.
-        for i in 0..m.schemas.len() {
-            m.link_schema(SchemaId(i as u32));
-        }
-        for c in &m.chains {
-            m.index.chain_by_members.insert(c.members.clone(), c.id);
-        }
+        m.reindex(Matcher::default());
         m
     }
 }
@@ -154,7 +146,25 @@ impl Memory {
             stats: BTreeMap::new(),
             location_props,
             param_names: BTreeMap::new(),
+            matcher: Matcher::default(),
             index: Index::default(),
+        }
+    }
+
+    /// Rebuild every index and link with this way of comparing values (on load, and when the
+    /// agent's tolerance is known).
+    pub(crate) fn reindex(&mut self, matcher: Matcher) {
+        self.matcher = matcher;
+        self.index = Index::default();
+        for i in 0..self.schemas.len() {
+            self.index_schema(SchemaId(i as u32));
+        }
+        // Edges need every schema indexed first.
+        for i in 0..self.schemas.len() {
+            self.link_schema(SchemaId(i as u32));
+        }
+        for c in &self.chains {
+            self.index.chain_by_members.insert(c.members.clone(), c.id);
         }
     }
 
@@ -221,7 +231,11 @@ impl Memory {
         let node = self.index.graph.add_node(id);
         debug_assert_eq!(node.index(), id.0 as usize);
         self.index.by_content.insert(content_key(s), id);
-        let feats: BTreeSet<Feature> = s.pre.iter().flat_map(features).collect();
+        let feats: BTreeSet<Feature> = s
+            .pre
+            .iter()
+            .flat_map(|p| features(p, &self.matcher))
+            .collect();
         self.index.pre_features.push(feats.len() as u32);
         if feats.is_empty() {
             self.index.no_pre.push(id.0);
@@ -230,7 +244,11 @@ impl Memory {
             self.index.pre.entry(f).or_default().push(id.0);
         }
         if !s.generalised {
-            let pf: BTreeSet<Feature> = s.post.iter().flat_map(features).collect();
+            let pf: BTreeSet<Feature> = s
+                .post
+                .iter()
+                .flat_map(|p| features(p, &self.matcher))
+                .collect();
             for f in pf {
                 self.index.post.entry(f).or_default().push(id.0);
             }
@@ -254,7 +272,7 @@ impl Memory {
         if s.generalised {
             return;
         }
-        let matcher = Matcher::new(&crate::body::BodySpec::default(), 0.0);
+        let matcher = &self.matcher;
         // Out-edges: schemas whose preconditions this one's postconditions entail.
         let post_obs: Vec<Observation> = s
             .post
@@ -279,7 +297,11 @@ impl Memory {
         // In-edges: schemas whose postconditions entail this one's preconditions.
         let mut ins = Vec::new();
         if !s.pre.is_empty() {
-            let feats: BTreeSet<Feature> = s.pre.iter().flat_map(features).collect();
+            let feats: BTreeSet<Feature> = s
+                .pre
+                .iter()
+                .flat_map(|p| features(p, &self.matcher))
+                .collect();
             let rarest = feats
                 .iter()
                 .map(|f| self.index.post.get(f).map_or(&[][..], |v| v.as_slice()))
@@ -484,12 +506,14 @@ impl Memory {
     }
 }
 
-/// The features a pattern requires (variables match any value).
-fn features(p: &Pattern) -> Vec<Feature> {
+/// The features a pattern requires (variables, and numbers compared with a tolerance, match
+/// any value).
+fn features(p: &Pattern, m: &Matcher) -> Vec<Feature> {
     p.props
         .iter()
         .map(|(k, t)| {
             let v = match t {
+                Term::Val(v) if m.tolerant() && v.as_f64().is_some() => None,
                 Term::Val(v) => Some(v.clone()),
                 Term::Var { .. } => None,
             };

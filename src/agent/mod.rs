@@ -12,6 +12,8 @@ pub mod excitation;
 mod generalise;
 pub mod graph;
 pub mod memory;
+#[cfg(test)]
+mod reference;
 pub mod schema;
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -77,6 +79,7 @@ pub struct Step {
 }
 
 /// A Dev-PSchema agent: its configuration, what it knows of its body, and its memory.
+#[derive(Clone)]
 pub struct Agent {
     config: AgentConfig,
     spec: BodySpec,
@@ -130,6 +133,7 @@ impl Agent {
             })
             .collect();
         let matcher = Matcher::new(&spec, config.tolerance);
+        memory.reindex(matcher.clone());
         let mut agent = Agent {
             config,
             spec,
@@ -676,22 +680,27 @@ fn winner(scored: &[Scored]) -> Option<usize> {
     let mut best_schema: Option<usize> = None;
     let mut best_chain: Option<usize> = None;
     for (i, s) in scored.iter().enumerate() {
+        let e = s.scores.excitation;
         match s.pick {
             Pick::Schema { .. } => {
-                if best_schema
-                    .is_none_or(|b| s.scores.excitation > scored[b].scores.excitation + TIE)
-                {
+                let better = best_schema.is_none_or(|b| {
+                    let f = scored[b].scores.excitation;
+                    e > f + TIE
+                        || ((e - f).abs() <= TIE && pick_key(&s.pick) < pick_key(&scored[b].pick))
+                });
+                if better {
                     best_schema = Some(i);
                 }
             }
             Pick::Chain { .. } => {
-                let better = match best_chain {
-                    None => true,
-                    Some(b) => {
-                        let (e, f) = (s.scores.excitation, scored[b].scores.excitation);
-                        e > f + TIE || ((e - f).abs() <= TIE && s.len > scored[b].len)
-                    }
-                };
+                let better = best_chain.is_none_or(|b| {
+                    let f = scored[b].scores.excitation;
+                    e > f + TIE
+                        || ((e - f).abs() <= TIE
+                            && (s.len > scored[b].len
+                                || (s.len == scored[b].len
+                                    && pick_key(&s.pick) < pick_key(&scored[b].pick))))
+                });
                 if better {
                     best_chain = Some(i);
                 }

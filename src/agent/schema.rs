@@ -243,7 +243,7 @@ impl Chain {
 
 /// How property values are compared: exactly, within the agent block's numeric tolerance, or
 /// partially (eq. 1 and its footnote 2).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Matcher {
     ranges: BTreeMap<(String, String), (f64, f64)>,
     tolerance: f64,
@@ -257,6 +257,11 @@ impl Matcher {
             .map(|r| ((r.sensor.clone(), r.prop.clone()), (r.min, r.max)))
             .collect();
         Matcher { ranges, tolerance }
+    }
+
+    /// Whether numbers within a tolerance count as the same.
+    pub fn tolerant(&self) -> bool {
+        self.tolerance > 0.0
     }
 
     pub fn range(&self, sensor: &str, prop: &str) -> Option<(f64, f64)> {
