@@ -17,7 +17,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::bottle::Bottle;
+use super::bottle::{Bottle, Value};
 use super::error::{YarpError, check_port_name};
 use super::name::NameServer;
 use super::wire::{LineConn, ReadFail};
@@ -40,8 +40,8 @@ struct Shared {
     handler: Option<Handler>,
     stop: AtomicBool,
     ns: NameServer,
-    /// Streams that receive what [`Port::write`] writes.
-    readers: Mutex<Vec<TcpStream>>,
+    /// Streams that receive what [`Port::write`] writes, by the name of who reads them.
+    readers: Mutex<Vec<(String, TcpStream)>>,
     /// Every connection still open, so that closing the port closes them too.
     conns: Mutex<BTreeMap<u64, TcpStream>>,
     next_conn: AtomicU64,
@@ -111,7 +111,7 @@ impl Port {
     pub fn write(&self, msg: &Bottle) {
         let text = format!("D\r\n{msg}\r\n");
         let mut readers = lock(&self.shared.readers);
-        readers.retain_mut(|r| r.write_all(text.as_bytes()).and_then(|_| r.flush()).is_ok());
+        readers.retain_mut(|(_, r)| r.write_all(text.as_bytes()).and_then(|_| r.flush()).is_ok());
     }
 
     /// Stop serving: unregister, close every connection, wait for the listener to end.
@@ -130,7 +130,7 @@ impl Port {
         for c in std::mem::take(&mut *lock(&self.shared.conns)).into_values() {
             let _ = c.shutdown(Shutdown::Both);
         }
-        for c in lock(&self.shared.readers).drain(..) {
+        for (_, c) in lock(&self.shared.readers).drain(..) {
             let _ = c.shutdown(Shutdown::Both);
         }
         let _ = accept.join();
@@ -231,6 +231,14 @@ fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> 
                     }
                 }
             }
+            Some('a') => {
+                let text = conn.read_line(far).map_err(closed)?;
+                let answer = match Bottle::parse(&text) {
+                    Ok(msg) => admin(shared, &msg),
+                    Err(e) => fail(&format!("cannot read the message: {}", e.reason)),
+                };
+                reply = format!("{answer}\r\n");
+            }
             Some('q') => {
                 if acks {
                     out.write_all(b"<ACK>\r\n")?;
@@ -242,7 +250,7 @@ fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> 
                 if acks {
                     out.write_all(b"<ACK>\r\n")?;
                 }
-                lock(&shared.readers).push(out);
+                lock(&shared.readers).push((from.clone(), out));
                 return Ok(());
             }
             Some('/') => {
@@ -281,8 +289,13 @@ fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> 
     }
 }
 
-/// Honour a `/port` command: stream what we write to that port, over the text carrier.
+/// Honour a `/port` command: stream what we write to that port, over the text carrier (which
+/// every YARP input accepts, whatever carrier was asked for in `tcp://port`).
 fn connect_out(shared: &Shared, target: &str) -> Result<(), YarpError> {
+    let target = match target.split_once(":/") {
+        Some((_carrier, rest)) => rest,
+        None => target,
+    };
     let contact = shared.ns.query(target)?;
     let addr = format!("{}:{}", contact.host, contact.port);
     let unreachable = |e: io::Error| YarpError::PortUnreachable {
@@ -305,7 +318,7 @@ fn connect_out(shared: &Shared, target: &str) -> Result<(), YarpError> {
         let mut sink = [0u8; 256];
         while matches!(drain.read(&mut sink), Ok(n) if n > 0) {}
     });
-    lock(&shared.readers).push(s);
+    lock(&shared.readers).push((target.to_string(), s));
     Ok(())
 }
 
@@ -368,15 +381,19 @@ fn serve_binary(mut stream: TcpStream, shared: &Shared, acks: bool) -> io::Resul
             b'd' | b'D' => {
                 let answer = match Bottle::from_bytes(payload) {
                     Ok((msg, _)) => shared.handler.as_ref().and_then(|h| h(&msg)),
-                    Err(e) => Some(Bottle::new(vec![
-                        super::Value::vocab("fail"),
-                        super::Value::str(format!("cannot read the message: {}", e.reason)),
-                    ])),
+                    Err(e) => Some(fail(&format!("cannot read the message: {}", e.reason))),
                 };
                 if key == b'd' {
                     // the writer waits for a reply: an empty Bottle when we have nothing to say
                     stream.write_all(&answer.unwrap_or_default().to_bytes())?;
                 }
+            }
+            b'a' => {
+                let answer = match Bottle::from_bytes(payload) {
+                    Ok((msg, _)) => admin(shared, &msg),
+                    Err(e) => fail(&format!("cannot read the message: {}", e.reason)),
+                };
+                stream.write_all(&answer.to_bytes())?;
             }
             b'q' => {
                 if acks {
@@ -421,5 +438,92 @@ fn port_command(body: &[u8]) -> io::Result<(u8, &[u8])> {
         Some(b'/') => Ok((b'/', text)),
         Some(&k) => Ok((k, after)),
         None => Ok((0, after)),
+    }
+}
+
+fn fail(why: &str) -> Bottle {
+    Bottle::new(vec![Value::vocab("fail"), Value::str(why)])
+}
+
+/// Answer an administrative message (`a`), the way YARP's `PortCore::adminBlock` does for the
+/// commands the `yarp` companion sends: `[list] [out|in] [port]`, `[add] port`, `[del] port`,
+/// `[ver]`, `[help]`.
+fn admin(shared: &Shared, msg: &Bottle) -> Bottle {
+    let word = |i: usize| msg.get(i).and_then(Value::as_word).unwrap_or_default();
+    match word(0).as_str() {
+        "list" => {
+            let readers = lock(&shared.readers);
+            let target = word(2);
+            if word(1) != "out" {
+                return Bottle::default();
+            }
+            if target.is_empty() {
+                return Bottle::new(readers.iter().map(|(n, _)| Value::str(n.clone())).collect());
+            }
+            match readers.iter().find(|(n, _)| *n == target) {
+                Some((n, _)) => Bottle::new(vec![
+                    Value::List(vec![Value::str("from"), Value::str(shared.name.clone())]),
+                    Value::List(vec![Value::str("to"), Value::str(n.clone())]),
+                    Value::List(vec![Value::str("carrier"), Value::str("text")]),
+                ]),
+                None => Bottle::default(),
+            }
+        }
+        "add" => {
+            let target = word(1);
+            match connect_out(shared, &target) {
+                Ok(()) => Bottle::new(vec![
+                    Value::Int(0),
+                    Value::str(format!(
+                        "Added connection from {} to {target}\r\n",
+                        shared.name
+                    )),
+                ]),
+                Err(e) => Bottle::new(vec![Value::Int(-1), Value::str(format!("{e}\r\n"))]),
+            }
+        }
+        "del" => {
+            let target = word(1);
+            let mut readers = lock(&shared.readers);
+            let before = readers.len();
+            readers.retain(|(n, s)| {
+                let keep = *n != target;
+                if !keep {
+                    let _ = s.shutdown(Shutdown::Both);
+                }
+                keep
+            });
+            if readers.len() < before {
+                Bottle::new(vec![
+                    Value::Int(0),
+                    Value::str(format!(
+                        "Removed connection from {} to {target}\r\n",
+                        shared.name
+                    )),
+                ])
+            } else {
+                Bottle::new(vec![
+                    Value::Int(-1),
+                    Value::str(format!(
+                        "Could not find an outgoing connection to {target}\r\n"
+                    )),
+                ])
+            }
+        }
+        "ver" => Bottle::new(vec![
+            Value::vocab("ver"),
+            Value::Int(1),
+            Value::Int(2),
+            Value::Int(3),
+        ]),
+        "help" => Bottle::new(vec![
+            Value::vocab("many"),
+            Value::str("[list] [out]            # list output connections"),
+            Value::str("[add] $portname         # add an output connection"),
+            Value::str("[del] $portname         # remove an output connection"),
+        ]),
+        other => fail(&format!(
+            "`{other}` is not an administrative command this port knows"
+        )),
     }
 }
