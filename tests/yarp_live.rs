@@ -269,7 +269,7 @@ fn fake_port(
 fn port_vanishing_mid_conversation_is_a_clear_error() {
     let Some(live) = Live::get() else { return };
     let name = unique("/dps/test/vanish");
-    let fake = fake_port(&live, &name, |s| {
+    let fake = fake_port(live, &name, |s| {
         let _ = s.shutdown(std::net::Shutdown::Both);
     });
     let mut c = RpcClient::connect(&live.ns(), &name, quick()).unwrap();
@@ -289,7 +289,7 @@ fn port_vanishing_mid_conversation_is_a_clear_error() {
 fn garbage_reply_is_a_clear_error() {
     let Some(live) = Live::get() else { return };
     let name = unique("/dps/test/garbage");
-    let fake = fake_port(&live, &name, |s| {
+    let fake = fake_port(live, &name, |s| {
         s.write_all(b"((( \"unclosed\r\n<ACK>\r\n").unwrap();
         let mut sink = Vec::new();
         let _ = s.read_to_end(&mut sink);
@@ -307,7 +307,7 @@ fn garbage_reply_is_a_clear_error() {
 fn reply_that_never_comes_times_out() {
     let Some(live) = Live::get() else { return };
     let name = unique("/dps/test/silent");
-    let fake = fake_port(&live, &name, |s| {
+    let fake = fake_port(live, &name, |s| {
         // hold the connection open, say nothing
         let mut sink = Vec::new();
         let _ = s.read_to_end(&mut sink);
