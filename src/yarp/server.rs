@@ -32,7 +32,7 @@ const MAX_MESSAGE: usize = 16 << 20;
 pub struct Port {
     shared: Arc<Shared>,
     addr: SocketAddr,
-    accept: Option<JoinHandle<()>>,
+    accept: Mutex<Option<JoinHandle<()>>>,
 }
 
 struct Shared {
@@ -90,7 +90,7 @@ impl Port {
         Ok(Port {
             shared,
             addr,
-            accept: Some(accept),
+            accept: Mutex::new(Some(accept)),
         })
     }
 
@@ -115,12 +115,13 @@ impl Port {
     }
 
     /// Stop serving: unregister, close every connection, wait for the listener to end.
-    pub fn close(mut self) -> Result<(), YarpError> {
-        self.shutdown()
+    pub fn close(self) -> Result<(), YarpError> {
+        self.stop()
     }
 
-    fn shutdown(&mut self) -> Result<(), YarpError> {
-        let Some(accept) = self.accept.take() else {
+    /// As [`Port::close`], for a port that is shared; later calls do nothing.
+    pub fn stop(&self) -> Result<(), YarpError> {
+        let Some(accept) = lock(&self.accept).take() else {
             return Ok(());
         };
         self.shared.stop.store(true, Ordering::SeqCst);
@@ -140,7 +141,7 @@ impl Port {
 
 impl Drop for Port {
     fn drop(&mut self) {
-        let _ = self.shutdown();
+        let _ = self.stop();
     }
 }
 
