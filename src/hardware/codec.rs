@@ -37,16 +37,20 @@ fn pattern_value(pattern: &str) -> Option<Value> {
         .and_then(|b| b.0.into_iter().next())
 }
 
-/// Whether `reply` starts with what `pattern` says (`[ack]` matches the vocab `ack`; a word
-/// matches a string or a vocab with that text).
+/// Whether `reply` starts with what `pattern` says (`[ack]` matches the vocab `ack`, and the
+/// word `ack` from a port that sends strings; `SUCCESS` matches the string or the vocab).
 pub fn reply_matches(reply: &Bottle, pattern: &str) -> bool {
     let (Some(first), Some(want)) = (reply.get(0), pattern_value(pattern)) else {
         return false;
     };
-    match (&want, first) {
-        (Value::Vocab(a), Value::Vocab(b)) => a == b,
-        (Value::Str(a), other) => other.as_word().is_some_and(|w| w == *a),
-        (a, b) => a == b,
+    if *first == want {
+        return true;
+    }
+    let word = pattern.trim().trim_start_matches('[').trim_end_matches(']');
+    match first {
+        Value::Str(s) => s == word,
+        Value::Vocab(v) => *v == crate::yarp::bottle::vocab_code(word),
+        _ => false,
     }
 }
 
