@@ -11,6 +11,9 @@
 //! Without the `yarp-live` feature a missing server skips these tests (they say so and pass);
 //! with it, a missing server fails them.
 
+/// The hardware bodies and `dps serve` over the same server.
+#[path = "live/hardware.rs"]
+mod hardware;
 mod live;
 
 use std::io::{BufRead, BufReader, Read, Write};

@@ -107,8 +107,18 @@ impl Live {
     fn wait_registered(&self, port: &str, child: &mut Child) {
         let deadline = Instant::now() + Duration::from_secs(10);
         // YARP registers a port a moment before it listens: wait for both
-        let listening =
-            |c: dps::yarp::Contact| std::net::TcpStream::connect((c.host.as_str(), c.port)).is_ok();
+        // (a clean YARP conversation: a bare TCP probe can disturb a port's first read)
+        let listening = |c: dps::yarp::Contact| {
+            let Ok(mut s) = std::net::TcpStream::connect((c.host.as_str(), c.port)) else {
+                return false;
+            };
+            let _ = s.set_read_timeout(Some(Duration::from_secs(2)));
+            let mut welcome = [0u8; 7];
+            s.write_all(b"CONNECT /dps/probe\n").is_ok()
+                && s.read_exact(&mut welcome).is_ok()
+                && &welcome == b"Welcome"
+                && s.write_all(b"q\n").is_ok()
+        };
         while !self.ns.query(port).is_ok_and(listening) {
             if let Ok(Some(status)) = child.try_wait() {
                 panic!("`yarp` exited ({status}) before registering {port}");
