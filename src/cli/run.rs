@@ -16,7 +16,10 @@ use crate::world::World;
 /// A file the run writes could not be written.
 #[derive(Debug, thiserror::Error, miette::Diagnostic)]
 #[error("cannot write `{path}`: {reason}")]
-#[diagnostic(code(dps::run::output), help("check that the folder exists and is writable"))]
+#[diagnostic(
+    code(dps::run::output),
+    help("check that the folder exists and is writable")
+)]
 pub struct OutputError {
     pub path: String,
     pub reason: String,
@@ -38,15 +41,47 @@ pub fn run(args: &RunArgs) -> CmdResult {
         memory,
     } = prepare::prepare(&args.file, &args.agent)?;
     if let Some(name) = &args.hardware {
-        return super::serve::run_on_hardware(&scenario, config, memory, name, args);
+        // Wired to `crate::hardware` when the iCub issue lands (see its closing note).
+        return Err(Failure::Usage(format!(
+            "--hardware `{name}`: running on a robot is not available in this build"
+        )));
     }
+    let stages = selected_stages(&scenario.stages, &args.stages)?;
     let mut world = World::new(&scenario, args.agent.seed);
     let spec = crate::body::Body::spec(&world).clone();
     let mut agent = match memory {
         Some(m) => Agent::with_memory(config, spec, m),
         None => Agent::new(config, spec),
     };
-    play(&scenario.stages, &mut agent, &mut world, args)
+    play(&stages, &mut agent, &mut world, args)
+}
+
+/// `--stage NAME...`: the named stages in scenario order; an unknown name is a usage error.
+pub fn selected_stages(
+    all: &[crate::model::Stage],
+    names: &[String],
+) -> Result<Vec<crate::model::Stage>, Failure> {
+    if names.is_empty() {
+        return Ok(all.to_vec());
+    }
+    for n in names {
+        if !all.iter().any(|s| &s.name == n) {
+            let known: Vec<String> = all.iter().map(|s| format!("`{}`", s.name)).collect();
+            return Err(Failure::Usage(format!(
+                "--stage: the scenario has no stage `{n}`; its stages are {}",
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                }
+            )));
+        }
+    }
+    Ok(all
+        .iter()
+        .filter(|s| names.contains(&s.name))
+        .cloned()
+        .collect())
 }
 
 /// Run the stages on an environment and write everything the user asked for. Shared by the
@@ -194,12 +229,21 @@ pub fn summary(agent: &Agent, records: &[Record]) -> String {
             let actions: Vec<&str> = c
                 .members
                 .iter()
-                .filter_map(|m| g.nodes.iter().find(|n| &n.id == m).map(|n| n.action.as_str()))
+                .filter_map(|m| {
+                    g.nodes
+                        .iter()
+                        .find(|n| &n.id == m)
+                        .map(|n| n.action.as_str())
+                })
                 .collect();
             s.push_str(&format!(
                 "  chain {} ({}): {}, {}/{} successes\n",
                 c.id,
-                if c.motor_program { "motor program" } else { "reflex" },
+                if c.motor_program {
+                    "motor program"
+                } else {
+                    "reflex"
+                },
                 actions.join(" → "),
                 c.successes,
                 c.activations
