@@ -40,20 +40,18 @@ pub fn run(args: &RunArgs) -> CmdResult {
         config,
         memory,
     } = prepare::prepare(&args.file, &args.agent)?;
+    let mut scenario = scenario;
+    scenario.stages = selected_stages(&scenario.stages, &args.stages)?;
     if let Some(name) = &args.hardware {
-        // Wired to `crate::hardware` when the iCub issue lands (see its closing note).
-        return Err(Failure::Usage(format!(
-            "--hardware `{name}`: running on a robot is not available in this build"
-        )));
+        return super::serve::run_on_hardware(&scenario, config, memory, name, args);
     }
-    let stages = selected_stages(&scenario.stages, &args.stages)?;
     let mut world = World::new(&scenario, args.agent.seed);
     let spec = crate::body::Body::spec(&world).clone();
     let mut agent = match memory {
         Some(m) => Agent::with_memory(config, spec, m),
         None => Agent::new(config, spec),
     };
-    play(&stages, &mut agent, &mut world, args)
+    play(&scenario.stages, &mut agent, &mut world, args)
 }
 
 /// `--stage NAME...`: the named stages in scenario order; an unknown name is a usage error.
