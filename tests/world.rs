@@ -343,7 +343,8 @@ fn invalid_calls_are_refused_before_they_reach_the_rules() {
 
 #[test]
 fn two_rules_setting_one_property_differently_are_a_conflict() {
-    let src = format!("{EXP2}\nrule stubborn: on grasp when body b => set b.grip = 0.5\n");
+    let src =
+        format!("{EXP2}\nrule stubborn: on grasp when body b, b.grip == 0.0 => set b.grip = 0.5\n");
     let mut w = world(&src);
     let e = w.act(&ActionCall::new("grasp", vec![])).unwrap_err();
     let inner = miette::Diagnostic::diagnostic_source(&e).expect("the conflict diagnostic is kept");
@@ -366,6 +367,13 @@ fn two_rules_setting_one_property_differently_are_a_conflict() {
     assert_eq!(here + related, 2);
     // Nothing was applied.
     assert_eq!(prop(&w, "hand", "grip"), Some(serde_json::json!(0.0)));
+    // Without a condition, the checker sees the conflict before anything runs.
+    let d = load_str(
+        "t.dps",
+        &format!("{EXP2}\nrule stubborn: on grasp when body b => set b.grip = 0.5\n"),
+    )
+    .unwrap_err();
+    assert_eq!(d.codes(), ["dps::check::rule_conflict"]);
     // Agreeing rules are fine.
     let mut w = world(&format!(
         "{EXP2}\nrule agree: on grasp when body b => set b.grip = 1.0\n"

@@ -351,6 +351,8 @@ pub fn check(files: &[(FileId, ast::File)], sources: &Sources) -> Result<Checked
         }
     }
 
+    certain_conflicts(&rules, &mut c.problems);
+
     let world = WorldModel {
         width: c.width,
         height: c.height,
@@ -434,6 +436,77 @@ pub fn check(files: &[(FileId, ast::File)], sources: &Sources) -> Result<Checked
         Ok((world, agent, stages, hardware))
     } else {
         Err(c.problems)
+    }
+}
+
+/// The constant value a rule surely sets on "the body" whatever the world, for rules whose
+/// condition only binds bodies: (property, value, span of the effect).
+fn sure_body_sets(r: &RuleDef) -> Vec<(String, Val, Span)> {
+    let mut body_slots = Vec::new();
+    for c in &r.cond.clauses {
+        match c {
+            Clause::Bind {
+                top: false,
+                kind: EntityKind::Body,
+                slot,
+                at: None,
+            } => body_slots.push(*slot),
+            _ => return Vec::new(),
+        }
+    }
+    r.effects
+        .iter()
+        .filter_map(|e| match e {
+            Effect::Set {
+                target,
+                prop,
+                value,
+                span,
+            } => match (&target.kind, &value.kind) {
+                (ExprKind::Var(s), ExprKind::Lit(v)) if body_slots.contains(s) => {
+                    Some((prop.clone(), v.clone(), *span))
+                }
+                _ => None,
+            },
+            _ => None,
+        })
+        .collect()
+}
+
+/// Two rules of one action that always fire and always set a property of the body to
+/// different constants are a conflict that can be seen before anything runs (the world
+/// reports every other conflict when it happens: `dps::world::rule_conflict`).
+fn certain_conflicts(rules: &[RuleDef], problems: &mut Vec<Problem>) {
+    for (i, a) in rules.iter().enumerate() {
+        for b in &rules[i + 1..] {
+            if a.action != b.action {
+                continue;
+            }
+            for (pa, va, sa) in sure_body_sets(a) {
+                for (pb, vb, sb) in sure_body_sets(b) {
+                    let same = match (va.as_f64(), vb.as_f64()) {
+                        (Some(x), Some(y)) => x == y,
+                        _ => va == vb,
+                    };
+                    if pa == pb && !same {
+                        // The later rule is most often the user's: point at it first.
+                        problems.push(
+                            Problem::at(
+                                "dps::check::rule_conflict",
+                                format!(
+                                    "rule `{}` sets `{pa}` of the body to `{vb}` on `{}`, but rule `{}` sets it to `{va}`",
+                                    b.name, a.action, a.name
+                                ),
+                                sb,
+                                format!("sets it to `{vb}`"),
+                            )
+                            .label(sa, format!("sets it to `{va}`"))
+                            .help("rules fire together on the world as it was; give them conditions that exclude each other, or remove one"),
+                        );
+                    }
+                }
+            }
+        }
     }
 }
 

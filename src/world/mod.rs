@@ -600,11 +600,14 @@ impl World {
                                 let ename = &self.entities[t].def.name;
                                 let p = Problem::at(
                                     "dps::world::rule_conflict",
-                                    format!("rules `{}` and `{}` set `{ename}.{prop}` to different values in the same step", prev.rule, r.name),
-                                    prev.span,
-                                    format!("sets it to `{}`", prev.value),
+                                    format!(
+                                        "rule `{}` sets `{ename}.{prop}` to `{v}`, but rule `{}` sets it to `{}` in the same step",
+                                        r.name, prev.rule, prev.value
+                                    ),
+                                    *span,
+                                    format!("sets it to `{v}`"),
                                 )
-                                .label(*span, format!("sets it to `{v}`"))
+                                .label(prev.span, format!("sets it to `{}`", prev.value))
                                 .help("make the rules' conditions exclude each other, so that at most one of them fires")
                                 .resolve(&self.sources);
                                 failure.get_or_insert(Box::new(p));
