@@ -711,6 +711,16 @@ fn coerce(v: Val, ty: Option<crate::model::Ty>) -> Val {
 }
 
 impl World {
+    /// Is this call one the world can do (known action, right arity, arguments in range)?
+    pub fn check_call(&self, call: &ActionCall) -> Result<(), Problem> {
+        check_call(&self.spec, call)
+    }
+
+    /// Parse an action written by hand (`reach 2 2`) and check it against this world.
+    pub fn parse_action(&self, text: &str) -> Result<ActionCall, Problem> {
+        parse_action(&self.spec, text)
+    }
+
     /// Carry out one action, with the world's own diagnostic on failure (what `dps simulate`
     /// prints); [`Body::act`] wraps the same in a [`BodyError`].
     pub fn perform(&mut self, call: &ActionCall) -> Result<(), WorldError> {
