@@ -439,3 +439,40 @@ fn stage_conditions_may_bind_entities() {
     act(&mut w, "release");
     assert!(!w.holds(&held) && w.holds(&no_red));
 }
+
+#[test]
+fn expressions_compute_as_documented() {
+    let src = r#"
+use std::grid
+property n: int = 0
+property f: float = 0.0
+body hand { at: (2, 2) }
+action go(v: int 0..9)
+rule ints: on go when body b => set b.n = v * 3 - 1 + min(v, 2) + abs(0 - 4)
+rule floats: on go when body b => set b.f = v / 4 + round(2.5) + max(0.5, v)
+rule moves: on go when body b, v > 4 or v == 0 => set b.at = (b.at.x + 1, round(v / 3))
+"#;
+    let mut w = world(src);
+    act(&mut w, "go 5");
+    // 5 * 3 - 1 + 2 + 4 = 20; 5 / 4 + 3 + 5 = 9.25 (round half away from zero).
+    assert_eq!(prop(&w, "hand", "n"), Some(serde_json::json!(20)));
+    assert_eq!(prop(&w, "hand", "f"), Some(serde_json::json!(9.25)));
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([3, 2])));
+    act(&mut w, "go 1");
+    assert_eq!(prop(&w, "hand", "n"), Some(serde_json::json!(7)));
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([3, 2])));
+}
+
+#[test]
+fn state_is_entity_name_to_properties_with_positions_as_pairs() {
+    let w = world(EXP2);
+    let state = w.state();
+    let names: Vec<&str> = state.keys().map(String::as_str).collect();
+    assert_eq!(names, ["cube", "hand", "hole"]);
+    assert_eq!(state["cube"]["at"], serde_json::json!([1, 3]));
+    assert_eq!(state["cube"]["colour"], serde_json::json!("red"));
+    assert_eq!(state["hole"]["graspable"], serde_json::json!(false));
+    assert_eq!(state["hand"]["grip"], serde_json::json!(0.0));
+    let text = w.render();
+    assert!(text.starts_with("H . . . .\n. . . h .\n"), "{text}");
+}
