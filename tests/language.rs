@@ -438,6 +438,10 @@ fn dps_check_exit_codes_and_json() {
     );
     let (code, _, _) = dps(&["check"]);
     assert_eq!(code, 2);
+    // A folder is its .dps files.
+    let (code, out, err) = dps(&["check", "scenarios"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out.lines().count(), 7, "{out}");
     let (code, _, err) = dps(&[
         "--error-format",
         "json",
