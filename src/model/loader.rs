@@ -113,7 +113,7 @@ fn read(path: &Path) -> Result<String, Problem> {
             "dps::load::unreadable",
             format!("`{shown}` is a folder, not a file"),
         )
-        .help("name a `.dps` file"));
+        .help("name a `.dps` file (`dps check` also takes a folder that has some)"));
     }
     if meta.len() > MAX_FILE_BYTES {
         return Err(Problem::new(
