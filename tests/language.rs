@@ -372,6 +372,43 @@ fn bad_input_gives_diagnostics_never_panics() {
         "- ".repeat(10_000)
     );
     assert!(load_str("negs.dps", &negs).is_ok());
+    // Long chains are refused before they can be deep; the longest allowed chain checks and
+    // runs (on a test thread's small stack).
+    let chain = format!(
+        "use std::grid\nrule r: on grasp when body b, {} == 1 => remove b",
+        vec!["1"; 100_000].join(" + ")
+    );
+    assert_eq!(
+        check_no_panic("chain.dps", chain.as_bytes()).codes(),
+        ["dps::parse::too_complex"]
+    );
+    let ands = format!(
+        "use std::grid\nrule r: on grasp when body b, {} => remove b",
+        vec!["true"; 100_000].join(" and ")
+    );
+    assert_eq!(
+        check_no_panic("ands.dps", ands.as_bytes()).codes(),
+        ["dps::parse::too_complex"]
+    );
+    let clauses = format!(
+        "use std::grid\nrule r: on grasp when body b, {} => remove b",
+        vec!["true"; 100_000].join(", ")
+    );
+    assert_eq!(
+        check_no_panic("clauses.dps", clauses.as_bytes()).codes(),
+        ["dps::parse::too_complex"]
+    );
+    let longest = format!(
+        "use std::grid\nbody hand {{ at: (0, 0) }}\nrule r: on grasp when body b, {} == 499 => remove b",
+        vec!["1"; 499].join(" + ")
+    );
+    let s = load_str("longest.dps", &longest).unwrap_or_else(|d| panic!("{d}"));
+    let mut w = dps::world::World::new(&s, 0);
+    w.perform(&ActionCall::new("grasp", vec![])).unwrap();
+    assert!(
+        !w.state().contains_key("hand"),
+        "the rule fired: 499 ones make 499"
+    );
     // Huge numbers.
     let huge = "use std::grid\ngrid 99999999999999999999 x 5\nproperty q: float = 1e999\nproperty z: int = 99999999999999999999";
     assert_eq!(

@@ -15,10 +15,47 @@ struct DpsParser;
 /// exhaust the stack of the recursive-descent parser.
 pub const MAX_NESTING: usize = 64;
 
+/// The most nodes one expression may have, and the most clauses one condition may have: the
+/// checker and the world walk them recursively, so their depth must stay bounded (no rule of
+/// any world needs more).
+pub const MAX_EXPR_NODES: usize = 1000;
+pub const MAX_CLAUSES: usize = 200;
+
 type P<'i> = Pair<'i, Rule>;
 
 struct Cx {
     file: FileId,
+    /// Nodes built so far in the current top-level expression.
+    nodes: std::cell::Cell<usize>,
+    over_budget: std::cell::Cell<bool>,
+    /// Problems found while building the AST (too complex expressions and conditions).
+    problems: std::cell::RefCell<Vec<Problem>>,
+}
+
+impl Cx {
+    /// The current expression is over its node budget: say so, once.
+    fn exceeded(&self, span: Span) {
+        if !self.over_budget.replace(true) {
+            self.problems.borrow_mut().push(
+                Problem::at(
+                    "dps::parse::too_complex",
+                    format!("this expression has more than {MAX_EXPR_NODES} parts"),
+                    span,
+                    "the expression goes on past here",
+                )
+                .help("split it over several rules or clauses"),
+            );
+        }
+    }
+
+    fn new(file: FileId) -> Cx {
+        Cx {
+            file,
+            nodes: std::cell::Cell::new(0),
+            over_budget: std::cell::Cell::new(false),
+            problems: std::cell::RefCell::new(Vec::new()),
+        }
+    }
 }
 
 impl Cx {
@@ -48,7 +85,7 @@ pub fn parse_file(file: FileId, source: &str) -> Result<File, Vec<Problem>> {
         Ok(p) => p,
         Err(e) => return Err(vec![syntax_problem(file, source, e)]),
     };
-    let cx = Cx { file };
+    let cx = Cx::new(file);
     let mut out = File::default();
     let Some(root) = pairs.next() else {
         return Ok(out);
@@ -64,7 +101,12 @@ pub fn parse_file(file: FileId, source: &str) -> Result<File, Vec<Problem>> {
             _ => out.items.push(item(&cx, p)),
         }
     }
-    Ok(out)
+    let problems = cx.problems.into_inner();
+    if problems.is_empty() {
+        Ok(out)
+    } else {
+        Err(problems)
+    }
 }
 
 /// Parse a lone expression (the `{…}` holes of hardware command templates); `offset` is where
@@ -102,8 +144,11 @@ pub fn parse_expr(file: FileId, text: &str, offset: usize) -> Result<Expr, Probl
                     "not part of the expression",
                 )));
             }
-            let cx = Cx { file };
+            let cx = Cx::new(file);
             let mut e = expr(&cx, p);
+            if let Some(p) = cx.problems.into_inner().into_iter().next() {
+                return Err(shift(p));
+            }
             shift_expr(&mut e, offset);
             Ok(e)
         }
@@ -796,6 +841,18 @@ fn entity_kind(p: &P) -> EntityKind {
 }
 
 fn clauses(cx: &Cx, p: P) -> Vec<Clause> {
+    if let Some(extra) = p.clone().into_inner().nth(MAX_CLAUSES) {
+        cx.problems.borrow_mut().push(
+            Problem::at(
+                "dps::parse::too_complex",
+                format!("this condition has more than {MAX_CLAUSES} clauses"),
+                cx.span(&extra),
+                format!("clause {}", MAX_CLAUSES + 1),
+            )
+            .help("split it over several rules"),
+        );
+        return Vec::new();
+    }
     p.into_inner()
         .map(|c| {
             let span = cx.span(&c);
@@ -917,11 +974,36 @@ fn binop(s: &str) -> BinOp {
     }
 }
 
+/// A top-level expression: the node budget starts afresh.
 fn expr(cx: &Cx, p: P) -> Expr {
+    cx.nodes.set(0);
+    cx.over_budget.set(false);
+    expr_node(cx, p)
+}
+
+/// Build one expression node (and its children), within the node budget of the top-level
+/// expression it belongs to.
+fn expr_node(cx: &Cx, p: P) -> Expr {
+    // Leaves count here, operators in the chain loops below; the precedence layers of the
+    // grammar build no nodes of their own.
+    let leaf = matches!(
+        p.as_rule(),
+        Rule::number | Rule::boolean | Rule::ident | Rule::call | Rule::tuple
+    );
+    let n = cx.nodes.get() + usize::from(leaf);
+    cx.nodes.set(n);
+    if n > MAX_EXPR_NODES || cx.over_budget.get() {
+        let span = cx.span(&p);
+        cx.exceeded(span);
+        return Expr {
+            kind: ExprKind::Bool(false),
+            span,
+        };
+    }
     let span = cx.span(&p);
     match p.as_rule() {
         Rule::expr => match p.into_inner().next() {
-            Some(q) => expr(cx, q),
+            Some(q) => expr_node(cx, q),
             None => Expr {
                 kind: ExprKind::Bool(false),
                 span,
@@ -935,7 +1017,7 @@ fn expr(cx: &Cx, p: P) -> Expr {
                     span,
                 };
             };
-            let mut acc = expr(cx, first);
+            let mut acc = expr_node(cx, first);
             let mut pending: Option<BinOp> = None;
             for q in it {
                 match q.as_rule() {
@@ -943,7 +1025,13 @@ fn expr(cx: &Cx, p: P) -> Expr {
                         pending = Some(binop(q.as_str()))
                     }
                     _ => {
-                        let rhs = expr(cx, q);
+                        // The operator node counts too; past the budget, stop building.
+                        cx.nodes.set(cx.nodes.get() + 1);
+                        if cx.over_budget.get() || cx.nodes.get() > MAX_EXPR_NODES {
+                            cx.exceeded(cx.span(&q));
+                            break;
+                        }
+                        let rhs = expr_node(cx, q);
                         let op = pending.take().unwrap_or(BinOp::And);
                         let sp = acc.span.to(rhs.span);
                         acc = Expr {
@@ -959,7 +1047,7 @@ fn expr(cx: &Cx, p: P) -> Expr {
             let parts: Vec<P> = p.into_inner().collect();
             let nots = parts.iter().filter(|q| q.as_rule() == Rule::not_op).count();
             let mut inner = match parts.into_iter().find(|q| q.as_rule() != Rule::not_op) {
-                Some(q) => expr(cx, q),
+                Some(q) => expr_node(cx, q),
                 None => Expr {
                     kind: ExprKind::Bool(false),
                     span,
@@ -978,7 +1066,7 @@ fn expr(cx: &Cx, p: P) -> Expr {
             let parts: Vec<P> = p.into_inner().collect();
             let negs = parts.iter().filter(|q| q.as_rule() == Rule::neg).count();
             let mut inner = match parts.into_iter().find(|q| q.as_rule() != Rule::neg) {
-                Some(q) => expr(cx, q),
+                Some(q) => expr_node(cx, q),
                 None => Expr {
                     kind: ExprKind::Bool(false),
                     span,
@@ -1000,7 +1088,7 @@ fn expr(cx: &Cx, p: P) -> Expr {
                     span,
                 };
             };
-            let mut acc = expr(cx, first);
+            let mut acc = expr_node(cx, first);
             for w in it {
                 let id = cx.ident(w);
                 let sp = acc.span.to(id.span);
@@ -1029,14 +1117,14 @@ fn expr(cx: &Cx, p: P) -> Expr {
                 .next()
                 .map(|x| cx.ident(x))
                 .unwrap_or_else(|| empty_ident(span));
-            let args = it.map(|a| expr(cx, a)).collect();
+            let args = it.map(|a| expr_node(cx, a)).collect();
             Expr {
                 kind: ExprKind::Call(name, args),
                 span,
             }
         }
         Rule::tuple => {
-            let mut args: Vec<Expr> = p.into_inner().map(|a| expr(cx, a)).collect();
+            let mut args: Vec<Expr> = p.into_inner().map(|a| expr_node(cx, a)).collect();
             if args.len() == 1 {
                 let mut e = args.remove(0);
                 e.span = span;
