@@ -20,6 +20,9 @@ enum Key {
     Root,
 }
 
+/// Imports nested deeper than this are refused (each level is a recursive call).
+const MAX_IMPORT_DEPTH: usize = 64;
+
 /// Files bigger than this are refused unread (a scenario is a few kilobytes).
 const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
 
@@ -238,6 +241,18 @@ impl Loader {
             return;
         }
         if self.done.contains_key(&key) {
+            return;
+        }
+        if self.stack.len() >= MAX_IMPORT_DEPTH {
+            self.problems.push(
+                Problem::at(
+                    "dps::load::import_depth",
+                    format!("imports are nested more than {MAX_IMPORT_DEPTH} deep"),
+                    u.span,
+                    "one import too many",
+                )
+                .help("import the modules from fewer levels; a scenario needs a handful"),
+            );
             return;
         }
         match &key {
