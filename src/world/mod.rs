@@ -1,4 +1,4 @@
-//! The rules world: simulates a checked scenario and is a [`Body`] for the agent.
+//! The rules world: simulates a checked scenario and is a [`Body`](crate::body::Body) for the agent.
 //!
 //! The engine knows nothing of hands, cubes or holes: entities have the properties the
 //! scenario declares, sensors say what is observed, and rules say what actions do.
@@ -600,11 +600,14 @@ impl World {
                                 let ename = &self.entities[t].def.name;
                                 let p = Problem::at(
                                     "dps::world::rule_conflict",
-                                    format!("rules `{}` and `{}` set `{ename}.{prop}` to different values in the same step", prev.rule, r.name),
-                                    prev.span,
-                                    format!("sets it to `{}`", prev.value),
+                                    format!(
+                                        "rule `{}` sets `{ename}.{prop}` to `{v}`, but rule `{}` sets it to `{}` in the same step",
+                                        r.name, prev.rule, prev.value
+                                    ),
+                                    *span,
+                                    format!("sets it to `{v}`"),
                                 )
-                                .label(*span, format!("sets it to `{v}`"))
+                                .label(prev.span, format!("sets it to `{}`", prev.value))
                                 .help("make the rules' conditions exclude each other, so that at most one of them fires")
                                 .resolve(&self.sources);
                                 failure.get_or_insert(Box::new(p));
@@ -708,6 +711,16 @@ fn coerce(v: Val, ty: Option<crate::model::Ty>) -> Val {
 }
 
 impl World {
+    /// Is this call one the world can do (known action, right arity, arguments in range)?
+    pub fn check_call(&self, call: &ActionCall) -> Result<(), Problem> {
+        check_call(&self.spec, call)
+    }
+
+    /// Parse an action written by hand (`reach 2 2`) and check it against this world.
+    pub fn parse_action(&self, text: &str) -> Result<ActionCall, Problem> {
+        parse_action(&self.spec, text)
+    }
+
     /// Carry out one action, with the world's own diagnostic on failure (what `dps simulate`
     /// prints); [`Body::act`] wraps the same in a [`BodyError`].
     pub fn perform(&mut self, call: &ActionCall) -> Result<(), WorldError> {
