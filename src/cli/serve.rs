@@ -79,6 +79,7 @@ pub fn run_on_hardware(
     args: &RunArgs,
 ) -> CmdResult {
     let options = HardwareOptions::default();
+    let stages = super::run::selected_stages(&scenario.stages, &args.stages)?;
     let make_agent = |spec: BodySpec| match memory {
         Some(m) => Agent::with_memory(config, spec, m),
         None => Agent::new(config, spec),
@@ -87,17 +88,17 @@ pub fn run_on_hardware(
         let body = crate::hardware::dry_run(scenario, name, args.agent.seed, &options)?;
         let mut env = DryRun { body };
         let mut agent = make_agent(env.body.spec().clone());
-        return super::run::play(&scenario.stages, &mut agent, &mut env, args);
+        return super::run::play(&stages, &mut agent, &mut env, args);
     }
     let body = HardwareBody::connect(scenario, name, &options)?;
-    if scenario.stages.iter().any(|s| s.until.is_some()) {
+    if stages.iter().any(|s| s.until.is_some()) {
         eprintln!(
             "note: on a robot dps cannot see whether a stage's `until` holds; each stage runs to its `at most` limit (Ctrl-C stops between executions)"
         );
     }
     let mut env = Robot { body };
     let mut agent = make_agent(env.body.spec().clone());
-    super::run::play(&scenario.stages, &mut agent, &mut env, args)
+    super::run::play(&stages, &mut agent, &mut env, args)
 }
 
 /// The dry run as an environment: the simulated world does the stage work, and the Bottles
