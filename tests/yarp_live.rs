@@ -330,3 +330,54 @@ fn reply_that_never_comes_times_out() {
     fake.join().unwrap();
     live.ns().unregister(&name).unwrap();
 }
+
+#[test]
+fn our_client_reconnects_to_a_restarted_port() {
+    let Some(live) = Live::get() else { return };
+    let name = unique("/dps/test/restart");
+    let echo = || -> dps::yarp::Handler { Arc::new(|b: &Bottle| Some(b.clone())) };
+    let port = Port::open(&live.ns(), &name, "127.0.0.1", Some(echo())).unwrap();
+    let mut c = RpcClient::connect(&live.ns(), &name, quick()).unwrap();
+    let msg = Bottle::parse("home").unwrap();
+    assert_eq!(c.call(&msg).unwrap(), msg);
+    port.close().unwrap();
+    // the module comes back (on another socket port): the client finds it again
+    let port = Port::open(&live.ns(), &name, "127.0.0.1", Some(echo())).unwrap();
+    assert_eq!(c.call(&msg).unwrap(), msg);
+    port.close().unwrap();
+}
+
+#[test]
+fn yarp_write_sends_to_our_port_over_the_binary_carrier() {
+    let Some(live) = Live::get() else { return };
+    let name = unique("/dps/test/sink");
+    let seen: Arc<Mutex<Vec<Bottle>>> = Arc::default();
+    let s = seen.clone();
+    let port = Port::open(
+        &live.ns(),
+        &name,
+        "127.0.0.1",
+        Some(Arc::new(move |b: &Bottle| {
+            s.lock().unwrap().push(b.clone());
+            None
+        })),
+    )
+    .unwrap();
+    let writer = unique("/dps/test/writer");
+    live.run_tool(
+        &["write", &writer, &name],
+        "reach x 2.0 y 3.0\n\"a string\" [ok] (1 2)\n",
+    );
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while seen.lock().unwrap().len() < 2 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(
+        *seen.lock().unwrap(),
+        vec![
+            Bottle::parse("reach x 2.0 y 3.0").unwrap(),
+            Bottle::parse("\"a string\" [ok] (1 2)").unwrap()
+        ]
+    );
+    port.close().unwrap();
+}
