@@ -25,6 +25,9 @@ use super::wire::{LineConn, ReadFail};
 /// What a port does with a message: the reply, or `None` for a port that never replies.
 pub type Handler = Arc<dyn Fn(&Bottle) -> Option<Bottle> + Send + Sync>;
 
+/// How long a write to one reader may block before that reader is dropped.
+const READER_WRITE_TIMEOUT: Duration = Duration::from_secs(2);
+
 /// The largest binary message accepted; bigger ones are taken for garbage.
 const MAX_MESSAGE: usize = 16 << 20;
 
@@ -251,6 +254,8 @@ fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> 
                 if acks {
                     out.write_all(b"<ACK>\r\n")?;
                 }
+                // a reader that stops reading is dropped rather than stalling every write
+                let _ = out.set_write_timeout(Some(READER_WRITE_TIMEOUT));
                 lock(&shared.readers).push((from.clone(), out));
                 return Ok(());
             }
@@ -319,6 +324,7 @@ fn connect_out(shared: &Shared, target: &str) -> Result<(), YarpError> {
         let mut sink = [0u8; 256];
         while matches!(drain.read(&mut sink), Ok(n) if n > 0) {}
     });
+    let _ = s.set_write_timeout(Some(READER_WRITE_TIMEOUT));
     lock(&shared.readers).push((target.to_string(), s));
     Ok(())
 }
