@@ -7,7 +7,7 @@ use crate::world::{World, parse_action};
 
 pub fn run(args: &super::SimulateArgs) -> CmdResult {
     let scenario = crate::model::load(&args.file).map_err(|d| Failure::Diagnostics(d.into()))?;
-    let mut world = World::new(&scenario, 0);
+    let mut world = World::new(&scenario, args.seed);
     // Check every action before running any, so that a typo in the last one costs nothing.
     let mut calls = Vec::new();
     let mut bad = Vec::new();
@@ -23,7 +23,9 @@ pub fn run(args: &super::SimulateArgs) -> CmdResult {
     println!("initially");
     print_state(&mut world)?;
     for c in &calls {
-        world.act(c)?;
+        world
+            .perform(c)
+            .map_err(|p| Failure::Diagnostics(vec![miette::Report::new(*p)]))?;
         println!("\nafter {c}");
         print_state(&mut world)?;
     }

@@ -699,6 +699,7 @@ impl Checker<'_> {
         }
         let mut props = BTreeMap::new();
         let mut ok = true;
+        let mut unknown_given = false;
         for pi in &e.props {
             if props.contains_key(&pi.name.name) {
                 self.problems.push(
@@ -726,6 +727,7 @@ impl Checker<'_> {
                     pi.name.name
                 )));
                 ok = false;
+                unknown_given = true;
                 continue;
             };
             match self.literal_for(&def, &pi.value) {
@@ -763,7 +765,8 @@ impl Checker<'_> {
                 }
                 // Properties without a default must be given by every object; a body need not
                 // have object properties such as colour.
-                None if kind == EntityKind::Object => {
+                // After a misspelt property, the missing one is most likely that one.
+                None if kind == EntityKind::Object && !unknown_given => {
                     self.problems.push(Problem::at("dps::check::missing_property", format!("`{}` has no `{name}`", e.name.name), e.name.span, format!("`{name}` is missing")).help(format!("give it `{name}: …`, or declare a default with `property {name}: … = …`")));
                     ok = false;
                 }
@@ -1846,9 +1849,33 @@ impl Checker<'_> {
                         .push(pr.help_or("expect only properties the sensor reports"));
                     continue;
                 }
-                if let Some(x) = self.expr(e, &scope) {
-                    fields.push((n.name.clone(), x));
+                let Some(x) = self.expr(e, &scope) else {
+                    continue;
+                };
+                // The expected value must be of the type the sensor reports; a number the sensor
+                // reports as a float (computed or noisy) is expected as a float.
+                let reported = sensor.and_then(|s| s.fields.iter().find(|f| f.name == n.name));
+                let as_float =
+                    reported.is_some_and(|f| f.value.ty == Ty::Float || f.noise.is_some());
+                if let Some(f) = reported {
+                    let fits = f.value.ty == x.ty || (numeric(f.value.ty) && numeric(x.ty));
+                    if !fits {
+                        self.problems.push(
+                            Problem::at(
+                                "dps::check::type",
+                                format!(
+                                    "sensor `{}` reports `{}` as a {}, not a {}",
+                                    p.sensor.name, n.name, f.value.ty, x.ty
+                                ),
+                                e.span,
+                                format!("a {}", x.ty),
+                            )
+                            .help(format!("expect a {} here", f.value.ty)),
+                        );
+                        continue;
+                    }
                 }
+                fields.push((n.name.clone(), x, as_float));
             }
             patterns.push((p.sensor.name.clone(), body.unwrap_or(false), fields));
         }
@@ -1893,10 +1920,12 @@ impl Checker<'_> {
             let mut post = Vec::new();
             for (sensor, body, fields) in &patterns {
                 let mut props = BTreeMap::new();
-                for (n, e) in fields {
-                    if let Some(v) = crate::world::eval_param_expr(e, &env)
-                        .and_then(|v| crate::world::to_observed(&v))
-                    {
+                for (n, e, as_float) in fields {
+                    let v = crate::world::eval_param_expr(e, &env).map(|v| match v {
+                        Val::Int(i) if *as_float => Val::Float(i as f64),
+                        v => v,
+                    });
+                    if let Some(v) = v.and_then(|v| crate::world::to_observed(&v)) {
                         props.insert(n.clone(), v);
                     }
                 }
@@ -1984,14 +2013,12 @@ impl Checker<'_> {
                                             *sp,
                                             "second `until`",
                                         )
-                                        .help("join them with `and` or `or`"),
+                                        .help("give one `until`; join conditions with `,` (all hold) or `or`"),
                                     );
                                     continue;
                                 }
                                 let mut scope = Scope::default();
-                                let clause = ast::Clause::Test(e.clone());
-                                let c =
-                                    self.condition(std::slice::from_ref(&clause), &mut scope, *sp);
+                                let c = self.condition(e, &mut scope, *sp);
                                 st.until = Some(c);
                             }
                             ast::StageItem::AfterEach(ops, _) => {
@@ -2082,6 +2109,7 @@ impl Checker<'_> {
                 port: String::new(),
             },
             observations: Vec::new(),
+            home: None,
             span: h.name.span,
         };
         let before = self.problems.len();
@@ -2178,6 +2206,21 @@ impl Checker<'_> {
                                 span: *span,
                             },
                         );
+                    }
+                }
+                HwItemRef::Home(c, sp) => {
+                    if prof.home.is_some() {
+                        self.problems.push(
+                            Problem::at(
+                                "dps::check::duplicate",
+                                "the home command is given twice",
+                                *sp,
+                                "second `home`",
+                            )
+                            .help("give one `home sends \"…\"`"),
+                        );
+                    } else if let Some(items) = self.template(&c.0, c.1, &Scope::default()) {
+                        prof.home = Some(items);
                     }
                 }
                 HwItemRef::PerceiveRead(p, _) => {
@@ -2289,8 +2332,19 @@ impl Checker<'_> {
                 .help("add e.g. `success \"[ack]\"`"),
             );
         }
+        let attempted: Vec<&str> = h
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                HwItemRef::Action { action, .. } => Some(action.name.as_str()),
+                _ => None,
+            })
+            .collect();
         for a in &world.actions {
-            if !prof.actions.contains_key(&a.spec.name) {
+            // A mapping that failed to check was reported already.
+            if !prof.actions.contains_key(&a.spec.name)
+                && !attempted.contains(&a.spec.name.as_str())
+            {
                 self.problems.push(
                     Problem::at(
                         "dps::check::unmapped_action",
