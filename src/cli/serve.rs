@@ -79,7 +79,8 @@ pub fn run_on_hardware(
     args: &RunArgs,
 ) -> CmdResult {
     let options = HardwareOptions::default();
-    let stages = super::run::selected_stages(&scenario.stages, &args.stages)?;
+    // `dps run` has already kept only the stages of `--stage`
+    let stages = &scenario.stages;
     let make_agent = |spec: BodySpec| match memory {
         Some(m) => Agent::with_memory(config, spec, m),
         None => Agent::new(config, spec),
@@ -88,7 +89,7 @@ pub fn run_on_hardware(
         let body = crate::hardware::dry_run(scenario, name, args.agent.seed, &options)?;
         let mut env = DryRun { body };
         let mut agent = make_agent(env.body.spec().clone());
-        return super::run::play(&stages, &mut agent, &mut env, args);
+        return super::run::play(stages, &mut agent, &mut env, args);
     }
     let body = HardwareBody::connect(scenario, name, &options)?;
     if stages.iter().any(|s| s.until.is_some()) {
@@ -98,7 +99,7 @@ pub fn run_on_hardware(
     }
     let mut env = Robot { body };
     let mut agent = make_agent(env.body.spec().clone());
-    super::run::play(&stages, &mut agent, &mut env, args)
+    super::run::play(stages, &mut agent, &mut env, args)
 }
 
 /// The dry run as an environment: the simulated world does the stage work, and the Bottles
