@@ -453,3 +453,53 @@ fn robot_that_never_answers_times_out() {
     sensors.close().unwrap();
     live.ns().unregister(&format!("{prefix}/cmd:io")).unwrap();
 }
+
+/// The agent's actions, step by step, from a `--trace` file.
+fn actions_in(trace: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(trace)
+        .unwrap()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter_map(|r| r.get("actions").map(|a| a.to_string()))
+        .collect()
+}
+
+#[test]
+fn dps_run_on_dps_serve_plays_as_dps_run_on_the_simulator() {
+    let Some(live) = Live::get() else { return };
+    // `dps run --hardware` reaches the profile's own port names: serve them unprefixed
+    let mut child = dps_serve(live, "/sandbox");
+    let dir = std::env::temp_dir().join(format!("dps-hw-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/experiment-2-icub.dps"
+    );
+    let run = |extra: &[&str], trace: &std::path::Path| {
+        let out = Command::new(env!("CARGO_BIN_EXE_dps"))
+            .args([
+                "run", file, "--stage", "play", "--seed", "3", "--quiet", "--trace",
+            ])
+            .arg(trace)
+            .args(extra)
+            .env("YARP_CONFIG_HOME", live.conf_dir())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(&["--hardware", "sandbox"], &dir.join("robot.jsonl"));
+    assert!(interrupt(&mut child).success());
+    run(&[], &dir.join("sim.jsonl"));
+    let robot = actions_in(&dir.join("robot.jsonl"));
+    let sim = actions_in(&dir.join("sim.jsonl"));
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(sim.len() >= 10, "{sim:?}");
+    // the same play, step for step, up to the ball dropping into the hole; there the simulator
+    // sees `until gone(ball)` hold, while a robot cannot see it and plays to the stage's limit
+    assert_eq!(robot[..sim.len()], sim[..]);
+    assert!(robot.len() > sim.len(), "{} robot steps", robot.len());
+}
