@@ -24,10 +24,11 @@ use std::time::{Duration, Instant};
 use dps::yarp::{Bottle, NameServer, Port, RpcClient, Subscriber, Timeouts, Value, YarpError};
 use live::{Live, unique};
 
+/// Short enough that a hang fails fast, long enough for a loaded CI machine.
 fn quick() -> Timeouts {
     Timeouts {
-        connect: Duration::from_secs(2),
-        reply: Duration::from_millis(800),
+        connect: Duration::from_secs(3),
+        reply: Duration::from_secs(3),
         reconnects: 1,
     }
 }
@@ -315,7 +316,11 @@ fn reply_that_never_comes_times_out() {
         let mut sink = Vec::new();
         let _ = s.read_to_end(&mut sink);
     });
-    let mut c = RpcClient::connect(&live.ns(), &name, quick()).unwrap();
+    let timeouts = Timeouts {
+        reply: Duration::from_millis(800),
+        ..quick()
+    };
+    let mut c = RpcClient::connect(&live.ns(), &name, timeouts).unwrap();
     let t = Instant::now();
     let err = c.call(&Bottle::parse("take (0 0 0)").unwrap()).unwrap_err();
     let took = t.elapsed();
