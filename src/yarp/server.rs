@@ -211,7 +211,13 @@ fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> 
         match line.chars().next() {
             Some(key @ ('d' | 'D')) => {
                 let mut text = conn.read_line(far).map_err(closed)?;
-                while Bottle::parse(&text).is_err_and(|e| e.reason.starts_with("unclosed")) {
+                // a Bottle goes on over several lines while a list or string is open (to a
+                // point: a message that never closes is answered as unreadable)
+                let mut lines = 1;
+                while lines < 1000
+                    && Bottle::parse(&text).is_err_and(|e| e.reason.starts_with("unclosed"))
+                {
+                    lines += 1;
                     text.push('\n');
                     text.push_str(&conn.read_line(far).map_err(closed)?);
                 }
