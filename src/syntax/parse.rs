@@ -277,6 +277,33 @@ pub const KEYWORDS: &[&str] = &[
     "most",
 ];
 
+/// The grammar rule of the top-level item the error is in: the last line before `pos` that
+/// starts (unindented) with an item keyword.
+fn enclosing_item(source: &str, pos: usize) -> Option<&'static str> {
+    let before = source.get(..pos)?;
+    for line in before.lines().rev() {
+        let word = line
+            .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .next()
+            .unwrap_or("");
+        let rule = match word {
+            "use" => "use_decl",
+            "grid" => "grid_decl",
+            "property" => "property_decl",
+            "body" | "object" => "object_decl",
+            "sensor" => "sensor_decl",
+            "action" => "action_decl",
+            "rule" => "rule_decl",
+            "agent" => "agent_block",
+            "experiment" => "experiment_block",
+            "hardware" => "hardware_block",
+            _ => continue,
+        };
+        return Some(rule);
+    }
+    None
+}
+
 /// The word starting at `pos`, if any.
 fn word_at(source: &str, pos: usize) -> Option<&str> {
     let rest = source.get(pos..)?;
@@ -372,6 +399,9 @@ fn syntax_problem(file: FileId, source: &str, e: pest::error::Error<Rule>) -> Pr
             }
         }
         pos = attempts.max_position.max(pos).min(source.len());
+        if construct.is_none() {
+            construct = enclosing_item(source, pos).and_then(construct_help);
+        }
         for t in attempts.expected_tokens() {
             let token = t.to_string();
             match token.as_str() {
@@ -509,22 +539,23 @@ fn construct_help(rule: &str) -> Option<&'static str> {
         "action_decl" | "param" | "param_type" => {
             "an action is written `action name(x: column, y: row)`; parameter types are `column`, `row`, `int a..b`, `float a..b`, `bool`, `{a, b}`"
         }
-        "rule_decl" | "effect" | "set_effect" | "remove_effect" | "emit_effect" => {
+        "rule_decl" | "effect" | "set_effect" | "remove_effect" | "emit_effect" | "kw_set"
+        | "kw_remove" | "kw_emit" | "kw_on" => {
             "a rule is written `rule name: on action when condition => set o.property = value, remove o, emit name { … }`"
         }
         "cond" | "binder" | "absence" => {
             "a condition is a comma-separated list of binders (`object o`, `top object o at b.at`, `no object p where p.held`) and tests (`o.held`)"
         }
-        "expr" | "or_expr" | "and_expr" | "not_expr" | "cmp_expr" | "sum" | "product" | "unary"
-        | "postfix" | "call" | "tuple" => {
+        "kw_not" | "not_op" | "neg" | "expr" | "or_expr" | "and_expr" | "not_expr" | "cmp_expr"
+        | "sum" | "product" | "unary" | "postfix" | "call" | "tuple" => {
             "an expression is made of names, numbers, `o.property`, `(x, y)`, `f(…)`, operators and `not`"
         }
         "agent_block" | "weights" | "weight" | "excitation" | "chain_limit" | "motor_program"
         | "tolerance" | "bootstrap" | "generator" | "pattern" => {
             "the agent block holds `weights { … }`, `excitation paper`, `chain limit 5`, `motor program after 4 successes at 80%`, `tolerance 10%` and `bootstrap …` lines"
         }
-        "experiment_block" | "stage" | "run_for" | "until" | "at_most" | "after_each"
-        | "add_op_stage" | "remove_op" | "reset_op" => {
+        "kw_each" | "kw_most" | "kw_stage" | "experiment_block" | "stage" | "run_for" | "until"
+        | "at_most" | "after_each" | "add_op_stage" | "remove_op" | "reset_op" => {
             "an experiment is written `experiment { stage name { run 4; after each { reset hand } } reset stage … }`"
         }
         "hardware_block" | "hw_port" | "hw_reply" | "hw_timeout" | "hw_action" | "hw_perceive"
