@@ -531,7 +531,7 @@ fn construct_help(rule: &str) -> Option<&'static str> {
             "a property is written `property name: symbol | int a..b | float a..b | bool | position [= default]`"
         }
         "body_decl" | "object_decl" | "props" | "prop_init" | "literal" | "position_lit" => {
-            "an entity is written `object name { property: value, at: (x, y) }`"
+            "an entity is written `object name { property: value, at: (x, y) }` (a hand: `body name { at: (x, y) }`)"
         }
         "sensor_decl" | "field" => {
             "a sensor is written `sensor name for object o { property: expression, … }`"
