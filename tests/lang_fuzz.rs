@@ -91,4 +91,13 @@ proptest! {
     fn any_string_never_panics(s in "\\PC{0,200}") {
         let _ = dps::model::load_str("any.dps", &s);
     }
+
+    #[test]
+    fn any_command_template_never_panics(t in "[a-z0-9 (){}\\[\\]+*/.\u{a0}é\u{2003}\\-]{0,60}") {
+        let src = format!(
+            "action reach(x: column, y: row)\nhardware h {{ port commands \"/h\" success \"[ack]\" perceive read \"/s\" action reach sends \"{}\" }}",
+            t.replace('"', "")
+        );
+        let _ = dps::model::load_str("template.dps", &src);
+    }
 }

@@ -419,6 +419,12 @@ impl Checker<'_> {
                     i = end + 1;
                 }
                 _ => {
+                    // Non-ASCII whitespace separates too; skip it whole.
+                    let here = text[i..].chars().next().unwrap_or(' ');
+                    if here.is_whitespace() {
+                        i += here.len_utf8();
+                        continue;
+                    }
                     let end = text[i..]
                         .find(|ch: char| ch.is_whitespace() || "()[]{}\"".contains(ch))
                         .map(|e| i + e)
