@@ -58,11 +58,15 @@ const TOKENS: &[&str] = &[
     "99999999999999999999",
     "1e999",
     "é",
+    "→",
+    "\u{a0}",
+    "top→",
+    "→object",
     "\u{0}",
 ];
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 1000, .. ProptestConfig::default() })]
 
     #[test]
     fn random_token_soup_never_panics(toks in prop::collection::vec(0..TOKENS.len(), 0..60)) {

@@ -321,19 +321,21 @@ const DECLARERS: &[&str] = &[
 fn keyword_before(file: FileId, source: &str, pos: usize) -> Option<Problem> {
     let before = source.get(..pos)?.trim_end();
     let is_word = |c: char| c.is_alphanumeric() || c == '_';
-    let start = before
-        .rfind(|c: char| !is_word(c))
-        .map(|i| i + 1)
-        .unwrap_or(0);
+    // Where the last word starts (after the last non-word character, which may be wide).
+    let word_start = |t: &str| {
+        t.char_indices()
+            .rev()
+            .find(|(_, c)| !is_word(*c))
+            .map(|(i, c)| i + c.len_utf8())
+            .unwrap_or(0)
+    };
+    let start = word_start(before);
     let word = &before[start..];
     if !KEYWORDS.contains(&word) || word.is_empty() {
         return None;
     }
     let prev_text = before[..start].trim_end();
-    let pstart = prev_text
-        .rfind(|c: char| !is_word(c))
-        .map(|i| i + 1)
-        .unwrap_or(0);
+    let pstart = word_start(prev_text);
     let prev = &prev_text[pstart..];
     if !DECLARERS.contains(&prev) {
         return None;
