@@ -476,3 +476,72 @@ fn state_is_entity_name_to_properties_with_positions_as_pairs() {
     let text = w.render();
     assert!(text.starts_with("H . . . .\n. . . h .\n"), "{text}");
 }
+
+mod random_play {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn call(spec: &dps::body::BodySpec, pick: (usize, i64, i64)) -> ActionCall {
+        let a = &spec.actions[pick.0 % spec.actions.len()];
+        let args = a
+            .params
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let raw = if i == 0 { pick.1 } else { pick.2 };
+                match &p.kind {
+                    dps::body::ParamKind::Int { min, max } => {
+                        Value::Int(min + raw.rem_euclid(max - min + 1))
+                    }
+                    dps::body::ParamKind::Float { min, max } => {
+                        Value::Float(min + (raw.rem_euclid(101) as f64 / 100.0) * (max - min))
+                    }
+                    _ => unreachable!("the paper's actions have numeric parameters only"),
+                }
+            })
+            .collect();
+        ActionCall::new(a.name.clone(), args)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, .. ProptestConfig::default() })]
+
+        /// Whatever the agent does, the paper's rules never conflict, and: at most one object is
+        /// held, it is in the hand's cell, the grip is 0 or 1, and a vanished object stays gone.
+        #[test]
+        fn the_grid_rules_keep_their_invariants(
+            file in prop::sample::select(vec!["experiment-2-sim", "experiment-2-icub", "experiment-1b", "experiment-1a-identical"]),
+            picks in prop::collection::vec((0..5usize, 0..100i64, 0..100i64), 1..40),
+        ) {
+            let s = load(std::path::Path::new(&format!("scenarios/{file}.dps"))).unwrap();
+            let mut w = World::new(&s, 1);
+            let mut gone: Vec<String> = Vec::new();
+            for pick in picks {
+                let c = call(&w.spec().clone(), pick);
+                prop_assert!(w.act(&c).is_ok(), "{c}");
+                let state = w.state();
+                let hand = &state["hand"];
+                let held: Vec<&String> = state.iter().filter(|(_, p)| p.get("held") == Some(&serde_json::json!(true))).map(|(n, _)| n).collect();
+                prop_assert!(held.len() <= 1, "{held:?}");
+                for h in held {
+                    prop_assert_eq!(&state[h]["at"], &hand["at"]);
+                }
+                let grip = hand["grip"].as_f64().unwrap();
+                prop_assert!(grip == 0.0 || grip == 1.0);
+                for g in &gone {
+                    prop_assert!(!state.contains_key(g));
+                }
+                for e in &s.world.entities {
+                    if !state.contains_key(&e.name) && !gone.contains(&e.name) {
+                        gone.push(e.name.clone());
+                    }
+                }
+                // Observations: one visual (or colour) per present object.
+                let obs = w.perceive().unwrap();
+                let objects = state.len() - 1;
+                let seen = obs.iter().filter(|o| o.sensor == "visual" || o.sensor == "colour").count();
+                prop_assert_eq!(seen, objects);
+            }
+        }
+    }
+}
