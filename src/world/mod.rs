@@ -39,6 +39,7 @@ struct Entity {
 }
 
 /// The simulated world of one scenario.
+#[derive(Clone, Debug)]
 pub struct World {
     model: WorldModel,
     sources: Sources,
