@@ -58,11 +58,15 @@ const TOKENS: &[&str] = &[
     "99999999999999999999",
     "1e999",
     "é",
+    "→",
+    "\u{a0}",
+    "top→",
+    "→object",
     "\u{0}",
 ];
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 1000, .. ProptestConfig::default() })]
 
     #[test]
     fn random_token_soup_never_panics(toks in prop::collection::vec(0..TOKENS.len(), 0..60)) {
@@ -90,5 +94,14 @@ proptest! {
     #[test]
     fn any_string_never_panics(s in "\\PC{0,200}") {
         let _ = dps::model::load_str("any.dps", &s);
+    }
+
+    #[test]
+    fn any_command_template_never_panics(t in "[a-z0-9 (){}\\[\\]+*/.\u{a0}é\u{2003}\\-]{0,60}") {
+        let src = format!(
+            "action reach(x: column, y: row)\nhardware h {{ port commands \"/h\" success \"[ack]\" perceive read \"/s\" action reach sends \"{}\" }}",
+            t.replace('"', "")
+        );
+        let _ = dps::model::load_str("template.dps", &src);
     }
 }
