@@ -754,6 +754,26 @@ mod tests {
     }
 
     #[test]
+    fn same_bytes_as_yarp_rpc_sends() {
+        // captured from the real `yarp rpc` (YARP 3.5) typing `[ack]` and `(1 2 3) 4`
+        let ack = "09 01 00 00 01 00 00 00 61 63 6b 00";
+        let nested = "00 01 00 00 02 00 00 00 01 01 00 00 03 00 00 00 01 00 00 00 02 00 00 00 \
+                      03 00 00 00 01 00 00 00 04 00 00 00";
+        let hex = |b: &[u8]| {
+            b.iter()
+                .map(|x| format!("{x:02x}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        assert_eq!(hex(&Bottle::parse("[ack]").unwrap().to_bytes()), ack);
+        let squash = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert_eq!(
+            hex(&Bottle::parse("(1 2 3) 4").unwrap().to_bytes()),
+            squash(nested)
+        );
+    }
+
+    #[test]
     fn mixed_list_in_binary() {
         let b = Bottle::parse("hi 3").unwrap();
         assert_eq!(
