@@ -545,3 +545,23 @@ mod random_play {
         }
     }
 }
+
+#[test]
+fn emitted_observations_report_the_world_before_the_step() {
+    let src = r#"
+use std::grid
+body hand { at: (1, 1) }
+action look
+rule look_moves: on look when body b => set b.at = (2, 2)
+rule look_reports: on look when body b => emit seen { x: b.at.x, y: b.at.y }
+"#;
+    let mut w = world(src);
+    act(&mut w, "look");
+    let obs = w.perceive().unwrap();
+    let seen = of(&obs, "seen");
+    assert_eq!(
+        seen[0].props,
+        props(&[("x", Value::Int(1)), ("y", Value::Int(1))])
+    );
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([2, 2])));
+}

@@ -6,8 +6,8 @@
 //! One action is one step: every rule of that action is matched against the world as it was
 //! *before* the step (rules in declaration order, matches in entity order), all their effects
 //! are collected, two different values for the same property are a conflict (an error, not a
-//! silent last-wins), then the sets are applied, then the removals, and the emitted
-//! observations are kept for the next `perceive()` only.
+//! silent last-wins), the emitted observations are read (from the world before the step) and
+//! kept for the next `perceive()` only, then the sets are applied, then the removals.
 
 // Problems carry their source text so that they render on their own; they are built rarely.
 #![allow(clippy::result_large_err)]
@@ -638,6 +638,11 @@ impl World {
             return Err(f);
         }
         self.emitted.clear();
+        // Emitted observations report the world as the rules saw it: before the step.
+        for (sensor, fields, env) in emits {
+            let o = self.observe(&sensor, false, &fields, &env);
+            self.emitted.push(o);
+        }
         self.clock += 1;
         for c in sets {
             let e = &mut self.entities[c.entity];
@@ -648,10 +653,6 @@ impl World {
         }
         for t in removes {
             self.entities[t].present = false;
-        }
-        for (sensor, fields, env) in emits {
-            let o = self.observe(&sensor, false, &fields, &env);
-            self.emitted.push(o);
         }
         Ok(())
     }
