@@ -1,7 +1,8 @@
 //! The contract between the agent and whatever it inhabits.
 //!
 //! The agent never sees the simulator's or the robot's own types: it perceives a list of
-//! [`Observation`]s and sends [`ActionCall`]s through the [`Body`] trait. The rules world
+//! [`Observation`]s and sends [`ActionCall`]s
+//! through the [`Body`] trait. The rules world
 //! (`crate::world`) and the YARP hardware bodies (`crate::hardware`) both implement it, so the
 //! same agent plays in either without a change (the paper, sections 2 and 2.8.1).
 
@@ -82,6 +83,8 @@ impl fmt::Display for Value {
         match self {
             Value::Bool(b) => write!(f, "{b}"),
             Value::Int(i) => write!(f, "{i}"),
+            // Keep the decimal point: `1.0` is a float, `1` an integer.
+            Value::Float(x) if x.is_finite() && x.fract() == 0.0 => write!(f, "{x:.1}"),
             Value::Float(x) => write!(f, "{x}"),
             Value::Sym(s) => write!(f, "{s}"),
         }

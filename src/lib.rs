@@ -2,23 +2,23 @@
 //!
 //! The modules follow the pipeline; `docs/architecture.md` is the map.
 
-/// The Dev-PSchema agent.
+// The Dev-PSchema agent.
 pub mod agent;
-/// The contract between the agent and its body (simulator or robot).
+// The contract between the agent and its body (simulator or robot).
 pub mod body;
-/// The `dps` command line.
+// The `dps` command line.
 pub mod cli;
-/// Experiment stages: agent + body, producing step records.
+// Experiment stages: agent + body, producing step records.
 pub mod experiment;
-/// Robot bodies over YARP.
+// Robot bodies over YARP.
 pub mod hardware;
-/// AST → checked model (imports, names, types, ranges).
+// AST → checked model (imports, names, types, ranges).
 pub mod model;
-/// Traces, graphs and plots.
+// Traces, graphs and plots.
 pub mod output;
-/// Source text → AST with spans.
+// Source text → AST with spans.
 pub mod syntax;
-/// The checked model simulated as a rules world.
+// The checked model simulated as a rules world.
 pub mod world;
-/// The YARP wire protocol.
+// The YARP wire protocol.
 pub mod yarp;

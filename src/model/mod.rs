@@ -1,8 +1,8 @@
 //! The checked model: imports resolved, names resolved, types and ranges checked.
 //!
-//! [`load`](crate::model::load) reads a scenario and everything it imports, and gives back
-//! either a [`Scenario`](crate::model::Scenario) or every problem found
-//! ([`Diagnostics`](crate::syntax::Diagnostics)), never only the first.
+//! [`load`] reads a scenario and everything it imports, and gives back
+//! either a [`Scenario`] or every problem found
+//! ([`Diagnostics`]), never only the first.
 
 // Problems carry their source text so that they render on their own; they are built rarely.
 #![allow(clippy::result_large_err)]

@@ -1,7 +1,7 @@
 //! Syntax: `.dps` source text → AST with spans (pest, `grammar/dps.pest`).
 //!
 //! The parser never stops at the first problem it can report: brackets nested too deep,
-//! invalid UTF-8 and syntax errors are all [`Problem`](crate::syntax::Problem)s, and a file that fails to parse gives
+//! invalid UTF-8 and syntax errors are all [`Problem`]s, and a file that fails to parse gives
 //! its problems back instead of an AST.
 
 // Problems carry their source text so that they render on their own; they are built rarely.

@@ -1,4 +1,4 @@
-//! The rules world: simulates a checked scenario and is a [`Body`](crate::body::Body) for the agent.
+//! The rules world: simulates a checked scenario and is a [`Body`] for the agent.
 //!
 //! The engine knows nothing of hands, cubes or holes: entities have the properties the
 //! scenario declares, sensors say what is observed, and rules say what actions do.
