@@ -616,3 +616,12 @@ fn every_keyword_of_the_grammar_is_highlighted() {
         );
     }
 }
+
+#[test]
+fn a_body_with_a_bad_position_is_still_a_body() {
+    let src = "use std::grid\nuse std::senses\ngrid 5 x 5\nbody hand { at: (0, 9) }\nobject cube { colour: red, shape: cube, at: (1, 3) }\n";
+    match dps::model::load_str("bad-body.dps", src) {
+        Ok(_) => panic!("a body outside the grid must not check"),
+        Err(d) => assert_eq!(d.codes(), ["dps::check::outside_grid"]),
+    }
+}

@@ -183,9 +183,11 @@ pub fn check(files: &[(FileId, ast::File)], sources: &Sources) -> Result<Checked
             }
         }
     }
-    if !entities.iter().any(|e| e.kind == EntityKind::Body)
-        && entities.iter().any(|e| e.kind == EntityKind::Object)
-    {
+    // A body declared with a bad property is still declared: only its own problem is reported.
+    let declares_body = items
+        .iter()
+        .any(|it| matches!(it, ast::Item::Entity(e) if e.kind == ast::EntityKind::Body));
+    if !declares_body && entities.iter().any(|e| e.kind == EntityKind::Object) {
         let span = entities.first().map(|e| e.span).unwrap_or_default();
         c.problems.push(
             Problem::at(
