@@ -173,6 +173,14 @@ fn exit_codes() {
         .0,
         2
     );
+    assert_eq!(
+        dps(&["run", "scenarios/experiment-2-sim.dps", "--yarp", "/sim"]).0,
+        2
+    );
+    assert_eq!(
+        dps(&["run", "scenarios/experiment-2-sim.dps", "--stage", "nope"]).0,
+        2
+    );
     // Diagnostics: 1.
     let (code, _, err) = dps(&["run", "does/not/exist.dps"]);
     assert_eq!(code, 1, "{err}");

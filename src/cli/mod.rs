@@ -103,6 +103,10 @@ pub struct RunArgs {
     /// Run on the robot of this `hardware` profile instead of the simulator.
     #[arg(long, value_name = "NAME")]
     pub hardware: Option<String>,
+    /// With `--hardware`: the robot's port-name prefix, e.g. `/sim` for `dps serve --yarp /sim`
+    /// (default: the profile's own, e.g. `/sandbox`).
+    #[arg(long, value_name = "PREFIX", requires = "hardware")]
+    pub yarp: Option<String>,
     /// With `--hardware`: print the Bottles that would be sent, without a robot.
     #[arg(long, requires = "hardware")]
     pub dry_run: bool,

@@ -78,7 +78,10 @@ pub fn run_on_hardware(
     name: &str,
     args: &RunArgs,
 ) -> CmdResult {
-    let options = HardwareOptions::default();
+    let options = HardwareOptions {
+        prefix: args.yarp.clone(),
+        ..HardwareOptions::default()
+    };
     // `dps run` has already kept only the stages of `--stage`
     let stages = &scenario.stages;
     let make_agent = |spec: BodySpec| match memory {
