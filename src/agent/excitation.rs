@@ -301,23 +301,50 @@ fn missing(a: &[Observation], b: &[Observation]) -> usize {
     a.iter().filter(|o| !b.contains(o)).count()
 }
 
+/// What a chain's excitation needs of its members that does not change from step to step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ChainStatics {
+    /// `paper`: Σ Diff(s_i, s_{i+1}), observations that differ between `pre(s_i)` and
+    /// `post(s_{i+1})`, either way.
+    pub paper_diff: u32,
+    /// `authors`: Σ |pre(s_i) \ post(s_{i+1})|.
+    pub authors_links: u32,
+}
+
+impl std::ops::Add for ChainStatics {
+    type Output = ChainStatics;
+    fn add(self, o: ChainStatics) -> ChainStatics {
+        ChainStatics {
+            paper_diff: self.paper_diff + o.paper_diff,
+            authors_links: self.authors_links + o.authors_links,
+        }
+    }
+}
+
+impl ChainStatics {
+    pub fn of(members: &[&Schema]) -> ChainStatics {
+        let pres: Vec<Vec<Observation>> = members.iter().map(|s| concrete(&s.pre)).collect();
+        let posts: Vec<Vec<Observation>> = members.iter().map(|s| concrete(&s.post)).collect();
+        let mut st = ChainStatics::default();
+        for i in 0..members.len().saturating_sub(1) {
+            st.paper_diff +=
+                (missing(&posts[i + 1], &pres[i]) + missing(&pres[i], &posts[i + 1])) as u32;
+            st.authors_links += missing(&pres[i], &posts[i + 1]) as u32;
+        }
+        st
+    }
+}
+
 /// The excitation of a chain (Alg. 1 lines 28–41). `Diff` is defined in docs/model.md.
-pub fn score_chain(ctx: &Ctx<'_>, chain: &Chain, members: &[&Schema]) -> Scores {
+pub fn score_chain(ctx: &Ctx<'_>, chain: &Chain, members: &[&Schema], st: ChainStatics) -> Scores {
     let len = members.len().max(1) as f64;
-    let pres: Vec<Vec<Observation>> = members.iter().map(|s| concrete(&s.pre)).collect();
-    let posts: Vec<Vec<Observation>> = members.iter().map(|s| concrete(&s.post)).collect();
     match ctx.model {
         ExcitationModel::Paper => {
-            // Diff(s_i, s_{i+1}): observations that change from s_i's preconditions to
-            // s_{i+1}'s postconditions (in either direction).
-            let mut diff = 0usize;
-            for i in 0..members.len().saturating_sub(1) {
-                diff += missing(&posts[i + 1], &pres[i]) + missing(&pres[i], &posts[i + 1]);
-            }
             // Diff is "an excitation": the change, capped at 1, fading with the chain's own
             // recency as λ does (eq. 7); then times C_r (line 36).
             let recency = (-1.1 * ratio(chain.last_run, ctx.now)).exp();
-            let ex = (diff as f64 / (2.0 * len)).min(1.0) * recency * chain.success_rate();
+            let ex =
+                (f64::from(st.paper_diff) / (2.0 * len)).min(1.0) * recency * chain.success_rate();
             Scores {
                 excitation: ex,
                 lambda: recency * chain.success_rate(),
@@ -325,17 +352,18 @@ pub fn score_chain(ctx: &Ctx<'_>, chain: &Chain, members: &[&Schema]) -> Scores 
             }
         }
         ExcitationModel::Authors => {
-            let last = posts.last().map_or(&[][..], |v| v.as_slice());
-            let mut diff = last.iter().filter(|o| !ctx.ws.contains(o)).count();
-            for i in 0..members.len().saturating_sub(1) {
-                diff += missing(&pres[i], &posts[i + 1]);
-            }
+            let last = members
+                .last()
+                .map(|s| concrete(&s.post))
+                .unwrap_or_default();
+            let diff =
+                last.iter().filter(|o| !ctx.ws.contains(o)).count() as u32 + st.authors_links;
             let taus: Vec<f64> = members.iter().map(|s| ratio(s.last_run, ctx.now)).collect();
             let mean = taus.iter().sum::<f64>() / len;
             let var = taus.iter().map(|t| (t - mean) * (t - mean)).sum::<f64>() / len;
             let recency = (-1.1 * (mean + var)).exp();
             let rate = f64::from(1 + chain.successes) / f64::from(1 + chain.activations);
-            let ex = (diff as f64 / (2.0 * len)).min(1.0) * recency * rate;
+            let ex = (f64::from(diff) / (2.0 * len)).min(1.0) * recency * rate;
             Scores {
                 excitation: ex,
                 lambda: recency * rate,

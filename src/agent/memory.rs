@@ -10,6 +10,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use petgraph::graph::{DiGraph, NodeIndex};
 use serde::{Deserialize, Serialize};
 
+use super::excitation::ChainStatics;
 use super::schema::{Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term};
 use crate::body::{Observation, Value};
 
@@ -110,20 +111,25 @@ impl From<Memory> for MemoryData {
 /// variable (or a number compared with a tolerance) and matches any value.
 pub(crate) type Feature = (String, String, Option<Value>);
 
+/// A sensor and some constant property values: the key schemas are filed under.
+pub(crate) type PatternKey = (String, Vec<(String, Value)>);
+
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Index {
-    /// Feature → schemas whose preconditions require it.
-    pre: BTreeMap<Feature, Vec<u32>>,
-    /// Distinct features of each schema's preconditions.
-    pre_features: Vec<u32>,
+    /// Each schema with preconditions, filed under one of its precondition patterns (the one
+    /// with the most constant properties): its sensor and constant properties. A state can only
+    /// satisfy the schema if one of its observations has those properties, so a lookup reads the
+    /// lists of the sub-patterns of the state's observations and nothing else.
+    pre_key: BTreeMap<PatternKey, Vec<u32>>,
     /// Schemas with no preconditions (always applicable).
     no_pre: Vec<u32>,
     /// Feature → concrete schemas whose postconditions contain it.
     post: BTreeMap<Feature, Vec<u32>>,
     /// Same action, pre and post → schema, so an experience is stored once.
     by_content: BTreeMap<String, SchemaId>,
-    /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions.
-    pub(crate) graph: DiGraph<SchemaId, ()>,
+    /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions,
+    /// weighted with the link's share of a chain's `Diff`, so chain bookkeeping is a sum.
+    pub(crate) graph: DiGraph<SchemaId, ChainStatics>,
     pub(crate) chain_by_members: BTreeMap<Vec<SchemaId>, ChainId>,
     /// Concrete non-bootstrap schemas by (action name, shape), for generalisation.
     pub(crate) by_shape: BTreeMap<String, Vec<SchemaId>>,
@@ -159,9 +165,9 @@ impl Memory {
         for i in 0..self.schemas.len() {
             self.index_schema(SchemaId(i as u32));
         }
-        // Edges need every schema indexed first.
+        // Edges need every schema indexed first; then each edge is some schema's out-edge.
         for i in 0..self.schemas.len() {
-            self.link_schema(SchemaId(i as u32));
+            self.link(SchemaId(i as u32), false);
         }
         for c in &self.chains {
             self.index.chain_by_members.insert(c.members.clone(), c.id);
@@ -222,7 +228,7 @@ impl Memory {
         s.id = id;
         self.schemas.push(s);
         self.index_schema(id);
-        self.link_schema(id);
+        self.link(id, true);
         id
     }
 
@@ -231,17 +237,14 @@ impl Memory {
         let node = self.index.graph.add_node(id);
         debug_assert_eq!(node.index(), id.0 as usize);
         self.index.by_content.insert(content_key(s), id);
-        let feats: BTreeSet<Feature> = s
+        let key = s
             .pre
             .iter()
-            .flat_map(|p| features(p, &self.matcher))
-            .collect();
-        self.index.pre_features.push(feats.len() as u32);
-        if feats.is_empty() {
-            self.index.no_pre.push(id.0);
-        }
-        for f in feats {
-            self.index.pre.entry(f).or_default().push(id.0);
+            .map(|p| pattern_key(p, &self.matcher))
+            .max_by_key(|k| k.1.len());
+        match key {
+            None => self.index.no_pre.push(id.0),
+            Some(k) => self.index.pre_key.entry(k).or_default().push(id.0),
         }
         if !s.generalised {
             let pf: BTreeSet<Feature> = s
@@ -266,8 +269,9 @@ impl Memory {
         }
     }
 
-    /// Add the pre/post graph edges of a newly stored schema, found through the indexes.
-    fn link_schema(&mut self, id: SchemaId) {
+    /// Add the pre/post graph edges of a newly stored schema, found through the indexes: those
+    /// it leads to and, with `incoming`, those that lead to it.
+    fn link(&mut self, id: SchemaId, incoming: bool) {
         let s = &self.schemas[id.0 as usize];
         if s.generalised {
             return;
@@ -281,7 +285,7 @@ impl Memory {
             .collect();
         let mut outs = Vec::new();
         if !post_obs.is_empty() {
-            for t in self.candidates_for(&post_obs) {
+            for t in self.candidates_for(&post_obs, false) {
                 let ts = &self.schemas[t as usize];
                 if ts.generalised || ts.pre.is_empty() || t == id.0 {
                     continue;
@@ -296,7 +300,7 @@ impl Memory {
         }
         // In-edges: schemas whose postconditions entail this one's preconditions.
         let mut ins = Vec::new();
-        if !s.pre.is_empty() {
+        if incoming && !s.pre.is_empty() {
             let feats: BTreeSet<Feature> = s
                 .pre
                 .iter()
@@ -326,41 +330,51 @@ impl Memory {
         }
         let me = NodeIndex::new(id.0 as usize);
         for t in outs {
+            let w = ChainStatics::of(&[self.schema(id), self.schema(SchemaId(t))]);
             self.index
                 .graph
-                .update_edge(me, NodeIndex::new(t as usize), ());
+                .update_edge(me, NodeIndex::new(t as usize), w);
         }
         for src in ins {
+            let w = ChainStatics::of(&[self.schema(SchemaId(src)), self.schema(id)]);
             self.index
                 .graph
-                .update_edge(NodeIndex::new(src as usize), me, ());
+                .update_edge(NodeIndex::new(src as usize), me, w);
         }
     }
 
-    /// Schemas whose precondition features all occur in `ws` (a superset of the applicable
-    /// ones, sorted by id): the posting lists of the state's features, counted.
-    pub(crate) fn candidates_for(&self, ws: &[Observation]) -> Vec<u32> {
-        let mut feats: BTreeSet<Feature> = BTreeSet::new();
+    /// Schemas that may be satisfied by `ws` (a superset of the applicable ones, sorted by
+    /// id): those filed under a sub-pattern of one of the state's observations, and (with
+    /// `no_pre`) those without preconditions.
+    pub(crate) fn candidates_for(&self, ws: &[Observation], no_pre: bool) -> Vec<u32> {
+        let mut out: Vec<u32> = if no_pre {
+            self.index.no_pre.clone()
+        } else {
+            Vec::new()
+        };
+        let mut seen: BTreeSet<PatternKey> = BTreeSet::new();
         for o in ws {
-            for (k, v) in &o.props {
-                feats.insert((o.sensor.clone(), k.clone(), Some(v.clone())));
-                feats.insert((o.sensor.clone(), k.clone(), None));
-            }
-        }
-        let mut counts: BTreeMap<u32, u32> = BTreeMap::new();
-        for f in &feats {
-            if let Some(list) = self.index.pre.get(f) {
-                for &s in list {
-                    *counts.entry(s).or_default() += 1;
+            let props: Vec<(String, Value)> = o
+                .props
+                .iter()
+                .filter(|(_, v)| !(self.matcher.tolerant() && v.as_f64().is_some()))
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect();
+            // Every subset of the constant properties (observations have a handful).
+            let n = props.len().min(16);
+            for mask in 0u32..(1 << n) {
+                let sub: Vec<(String, Value)> = (0..n)
+                    .filter(|i| mask & (1 << i) != 0)
+                    .map(|i| props[i].clone())
+                    .collect();
+                let key = (o.sensor.clone(), sub);
+                if let Some(list) = self.index.pre_key.get(&key)
+                    && seen.insert(key)
+                {
+                    out.extend_from_slice(list);
                 }
             }
         }
-        let mut out: Vec<u32> = counts
-            .into_iter()
-            .filter(|&(s, c)| c == self.index.pre_features[s as usize])
-            .map(|(s, _)| s)
-            .collect();
-        out.extend_from_slice(&self.index.no_pre);
         out.sort_unstable();
         out.dedup();
         out
@@ -368,13 +382,19 @@ impl Memory {
 
     /// The schemas an edge leads to from `id`, sorted.
     pub(crate) fn successors(&self, id: SchemaId) -> Vec<SchemaId> {
-        let mut v: Vec<SchemaId> = self
+        self.links(id).into_iter().map(|(t, _)| t).collect()
+    }
+
+    /// The edges from `id` with their weights, sorted by target.
+    pub(crate) fn links(&self, id: SchemaId) -> Vec<(SchemaId, ChainStatics)> {
+        use petgraph::visit::EdgeRef;
+        let mut v: Vec<(SchemaId, ChainStatics)> = self
             .index
             .graph
-            .neighbors(NodeIndex::new(id.0 as usize))
-            .map(|n| self.index.graph[n])
+            .edges(NodeIndex::new(id.0 as usize))
+            .map(|e| (self.index.graph[e.target()], *e.weight()))
             .collect();
-        v.sort_unstable();
+        v.sort_unstable_by_key(|(t, _)| *t);
         v
     }
 
@@ -504,6 +524,22 @@ impl Memory {
             }
         }
     }
+}
+
+/// The key a pattern is filed under: its sensor and its constant properties (variables, and
+/// numbers compared with a tolerance, are left out: they match many values).
+fn pattern_key(p: &Pattern, m: &Matcher) -> PatternKey {
+    (
+        p.sensor.clone(),
+        p.props
+            .iter()
+            .filter_map(|(k, t)| match t {
+                Term::Val(v) if m.tolerant() && v.as_f64().is_some() => None,
+                Term::Val(v) => Some((k.clone(), v.clone())),
+                Term::Var { .. } => None,
+            })
+            .collect(),
+    )
 }
 
 /// The features a pattern requires (variables, and numbers compared with a tolerance, match

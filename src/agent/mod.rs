@@ -22,7 +22,7 @@ use serde::Serialize;
 
 use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
 pub use config::AgentConfig;
-use excitation::{Ctx, Scores};
+use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
 use schema::{ActionTemplate, Binding, ChainId, Matcher, Pattern, Schema, SchemaId};
@@ -106,6 +106,13 @@ struct Scored {
     len: usize,
 }
 
+/// The objects of a world state and where the body is, for aiming actions.
+struct Scene<'a> {
+    objects: Vec<&'a Observation>,
+    observed: BTreeSet<&'a str>,
+    body_at: BTreeMap<String, Value>,
+}
+
 /// Two excitations closer than this are equal (winner-takes-all ties, Alg. 1 line 42).
 const TIE: f64 = 1e-12;
 
@@ -133,7 +140,11 @@ impl Agent {
             })
             .collect();
         let matcher = Matcher::new(&spec, config.tolerance);
-        memory.reindex(matcher.clone());
+        if memory.matcher.agrees_with(&matcher) {
+            memory.matcher = matcher.clone();
+        } else {
+            memory.reindex(matcher.clone());
+        }
         let mut agent = Agent {
             config,
             spec,
@@ -231,9 +242,10 @@ impl Agent {
         };
         // Candidates are object–action pairs: a schema whose action is aimed at no object is
         // left out, unless no schema is aimed at any (docs/model.md).
+        let scene = self.scene(ws);
         let aimed: Vec<(Vec<&Observation>, bool)> = applicable
             .iter()
-            .map(|(_, _, call)| self.targets(call, ws))
+            .map(|(_, _, call)| self.targets_in(call, &scene))
             .collect();
         let any_aimed = self.config.excitation == config::ExcitationModel::Paper
             && aimed.iter().any(|(t, _)| !t.is_empty());
@@ -268,16 +280,23 @@ impl Agent {
                 len: 1,
             });
         }
-        for cid in chain_ids {
+        // Whether a schema's postconditions already hold, memoised per last member.
+        let mut holds: BTreeMap<SchemaId, bool> = BTreeMap::new();
+        for (cid, statics) in chain_ids {
             let c = self.memory.chain(cid);
-            let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
+            let Some(&last) = c.members.last() else {
+                continue;
+            };
             // A chain whose target state already holds has nothing to achieve.
-            if let Some(last) = members.last()
-                && self.matcher.satisfied(&last.post, ws, &Binding::default())
-            {
+            let done = *holds.entry(last).or_insert_with(|| {
+                self.matcher
+                    .satisfied(&self.memory.schema(last).post, ws, &Binding::default())
+            });
+            if done {
                 continue;
             }
-            let scores = excitation::score_chain(&ctx, c, &members);
+            let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
+            let scores = excitation::score_chain(&ctx, c, &members, statics);
             out.push(Scored {
                 pick: Pick::Chain { id: cid },
                 scores,
@@ -291,7 +310,7 @@ impl Agent {
     /// concrete action they would send (calls the body cannot take are left out).
     fn applicable(&self, ws: &[Observation]) -> Vec<(SchemaId, Binding, ActionCall)> {
         let mut out = Vec::new();
-        for sid in self.memory.candidates_for(ws) {
+        for sid in self.memory.candidates_for(ws, true) {
             let s = self.memory.schema(SchemaId(sid));
             let limit = if s.generalised { 64 } else { 1 };
             for b in self.matcher.bindings(&s.pre, ws, limit) {
@@ -334,36 +353,55 @@ impl Agent {
         call: &ActionCall,
         ws: &'a [Observation],
     ) -> (Vec<&'a Observation>, bool) {
+        self.targets_in(call, &self.scene(ws))
+    }
+
+    /// What [`Agent::targets`] needs of a world state, computed once per step.
+    fn scene<'a>(&self, ws: &'a [Observation]) -> Scene<'a> {
         let objects: Vec<&Observation> = ws.iter().filter(|o| !o.body).collect();
-        let observed: BTreeSet<&String> = objects.iter().flat_map(|o| o.props.keys()).collect();
-        let mut want: BTreeMap<String, Value> = BTreeMap::new();
+        let observed: BTreeSet<&'a str> = objects
+            .iter()
+            .flat_map(|o| o.props.keys().map(|k| k.as_str()))
+            .collect();
+        let mut body_at: BTreeMap<String, Value> = BTreeMap::new();
+        for b in ws.iter().filter(|o| o.body) {
+            for (k, v) in &b.props {
+                if self.memory.location_props.contains(k) && observed.contains(k.as_str()) {
+                    body_at.insert(k.clone(), v.clone());
+                }
+            }
+        }
+        Scene {
+            objects,
+            observed,
+            body_at,
+        }
+    }
+
+    fn targets_in<'a>(&self, call: &ActionCall, scene: &Scene<'a>) -> (Vec<&'a Observation>, bool) {
+        let mut want: BTreeMap<&str, &Value> = BTreeMap::new();
         if let Some(a) = self.spec.action(&call.name) {
             for (p, v) in a.params.iter().zip(&call.args) {
-                if observed.contains(&p.name) {
-                    want.insert(p.name.clone(), v.clone());
+                if scene.observed.contains(p.name.as_str()) {
+                    want.insert(p.name.as_str(), v);
                 }
             }
         }
         let located = !want.is_empty();
         if want.is_empty() {
-            for b in ws.iter().filter(|o| o.body) {
-                for (k, v) in &b.props {
-                    if self.memory.location_props.contains(k) && observed.contains(k) {
-                        want.insert(k.clone(), v.clone());
-                    }
-                }
-            }
+            want = scene.body_at.iter().map(|(k, v)| (k.as_str(), v)).collect();
         }
         if want.is_empty() {
-            return (objects, located);
+            return (scene.objects.clone(), located);
         }
-        let t: Vec<&Observation> = objects
+        let t: Vec<&Observation> = scene
+            .objects
             .iter()
             .copied()
             .filter(|o| {
                 want.iter().all(|(k, v)| {
                     o.props
-                        .get(k)
+                        .get(*k)
                         .is_some_and(|ov| self.matcher.same(&o.sensor, k, ov, v))
                 })
             })
@@ -378,9 +416,9 @@ impl Agent {
         &mut self,
         applicable: &[(SchemaId, Binding, ActionCall)],
         now: u64,
-    ) -> Vec<ChainId> {
+    ) -> Vec<(ChainId, ChainStatics)> {
         let limit = self.config.chain_limit;
-        let mut paths: Vec<Vec<SchemaId>> = Vec::new();
+        let mut paths: Vec<(Vec<SchemaId>, ChainStatics)> = Vec::new();
         let starts: BTreeSet<SchemaId> = applicable
             .iter()
             .filter(|(id, _, _)| !self.memory.schema(*id).generalised)
@@ -389,32 +427,39 @@ impl Agent {
         if limit >= 2 {
             for s in starts {
                 let mut path = vec![s];
-                self.extend_paths(&mut path, limit, &mut paths);
+                self.extend_paths(&mut path, ChainStatics::default(), limit, &mut paths);
             }
         }
         let mut ids = Vec::with_capacity(paths.len());
-        for p in paths {
+        for (p, st) in paths {
             let c = self.memory.chain_for(&p);
             if self.memory.chain(c).failed_at == Some(now - 1) && now > 1 {
                 continue;
             }
-            ids.push(c);
+            ids.push((c, st));
         }
         ids
     }
 
-    fn extend_paths(&self, path: &mut Vec<SchemaId>, limit: usize, out: &mut Vec<Vec<SchemaId>>) {
+    /// Depth-first over the graph, carrying the sum of the link weights (the chain's Diff).
+    fn extend_paths(
+        &self,
+        path: &mut Vec<SchemaId>,
+        sum: ChainStatics,
+        limit: usize,
+        out: &mut Vec<(Vec<SchemaId>, ChainStatics)>,
+    ) {
         if path.len() >= limit {
             return;
         }
         let Some(&last) = path.last() else { return };
-        for next in self.memory.successors(last) {
+        for (next, w) in self.memory.links(last) {
             if path.contains(&next) {
                 continue;
             }
             path.push(next);
-            out.push(path.clone());
-            self.extend_paths(path, limit, out);
+            out.push((path.clone(), sum + w));
+            self.extend_paths(path, sum + w, limit, out);
             path.pop();
         }
     }
@@ -735,10 +780,10 @@ fn order(scored: &mut [Scored]) {
     });
 }
 
-fn pick_key(p: &Pick) -> (u32, Binding) {
+fn pick_key(p: &Pick) -> (u32, Option<&Binding>) {
     match p {
-        Pick::Schema { id, binding, .. } => (id.0, binding.clone()),
-        Pick::Chain { id } => (id.0, Binding::default()),
+        Pick::Schema { id, binding, .. } => (id.0, Some(binding)),
+        Pick::Chain { id } => (id.0, None),
     }
 }
 

@@ -61,9 +61,10 @@ impl Agent {
             if m.satisfied(&members[members.len() - 1].post, ws, &Binding::default()) {
                 continue;
             }
+            let st = excitation::ChainStatics::of(&members);
             chain_scores.push((
                 p.clone(),
-                excitation::score_chain(&ctx, c, &members).excitation,
+                excitation::score_chain(&ctx, c, &members, st).excitation,
             ));
         }
         // Schemas: object–action pairs, the most specific per call, no no-ops (docs/model.md).

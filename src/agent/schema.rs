@@ -259,6 +259,11 @@ impl Matcher {
         Matcher { ranges, tolerance }
     }
 
+    /// Whether two matchers decide ≅ alike (then indexes built with one serve the other).
+    pub fn agrees_with(&self, other: &Matcher) -> bool {
+        self.tolerance == other.tolerance && (self.tolerance <= 0.0 || self.ranges == other.ranges)
+    }
+
     /// Whether numbers within a tolerance count as the same.
     pub fn tolerant(&self) -> bool {
         self.tolerance > 0.0
