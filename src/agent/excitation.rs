@@ -372,3 +372,299 @@ pub fn score_chain(ctx: &Ctx<'_>, chain: &Chain, members: &[&Schema], st: ChainS
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::collections::{BTreeMap, BTreeSet};
+
+    use super::*;
+    use crate::body::{BodySpec, PropRange, Value};
+
+    fn obs(sensor: &str, props: &[(&str, Value)]) -> Observation {
+        Observation {
+            sensor: sensor.into(),
+            body: false,
+            props: props
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.clone()))
+                .collect::<BTreeMap<_, _>>(),
+        }
+    }
+    fn sym(s: &str) -> Value {
+        Value::Sym(s.into())
+    }
+    fn loc() -> BTreeSet<String> {
+        ["x", "y"].iter().map(|s| s.to_string()).collect()
+    }
+    fn close(a: f64, b: f64) {
+        assert!((a - b).abs() < 1e-9, "{a} != {b}");
+    }
+
+    #[test]
+    fn eq2_novelty_by_hand() {
+        close(novelty_paper(0.0), 1.0);
+        // (1 + cos 4.75) / 2 = (1 + 0.037602...) / 2
+        close(novelty_paper(1.0), (1.0 + 4.75f64.cos()) / 2.0);
+        assert!((novelty_paper(1.0) - 0.5188).abs() < 1e-4);
+        // The minimum is at τ1 = π / 4.75.
+        close(novelty_paper(std::f64::consts::PI / 4.75), 0.0);
+    }
+
+    #[test]
+    fn authors_novelty_by_hand() {
+        close(novelty_authors(0.0), 1.0);
+        // τ1 = 0.5: 1 − 4 (0.5 · 0.95)² = 1 − 4 · 0.225625 = 0.0975
+        close(novelty_authors(0.5), 0.0975);
+        // τ1 = 1: 1 − 4 · 0.35² = 0.51
+        close(novelty_authors(1.0), 0.51);
+    }
+
+    #[test]
+    fn eq5_habituation_by_hand() {
+        close(habituation(0.0), 0.0);
+        close(habituation(0.2), 1.0 - (-1.0f64).exp());
+        assert!((habituation(0.8) - 0.981_684).abs() < 1e-6);
+    }
+
+    #[test]
+    fn eq7_lambda_by_hand() {
+        // Never run: T_s = 0, λ = S_r.
+        close(lambda_paper(1.0, 0, 5), 1.0);
+        // S_r = 0.5, T_s = 4, T_c = 5: 0.5 e^(−0.88) = 0.5 · 0.414783 = 0.207391
+        assert!((lambda_paper(0.5, 4, 5) - 0.207_391).abs() < 1e-6);
+        // Authors: (1 + 3)/(1 + 3) e^(−1.1 · 4/5) = 0.414783
+        assert!((lambda_authors(3, 3, 4, 5) - 0.414_783).abs() < 1e-6);
+        // (1 + 0)/(1 + 2) e^0 = 1/3
+        close(lambda_authors(0, 2, 0, 5), 1.0 / 3.0);
+    }
+
+    #[test]
+    fn similarity_eq1_by_hand() {
+        let m = Matcher::new(&BodySpec::default(), 0.0);
+        let rho = obs(
+            "visual",
+            &[
+                ("colour", sym("blue")),
+                ("shape", sym("cube")),
+                ("x", Value::Int(3)),
+                ("y", Value::Int(1)),
+            ],
+        );
+        let zeta = obs(
+            "visual",
+            &[
+                ("colour", sym("red")),
+                ("shape", sym("cube")),
+                ("x", Value::Int(1)),
+                ("y", Value::Int(3)),
+            ],
+        );
+        // colour ~ 0.5, shape ≅ 1, x ~ 0.5, y ~ 0.5 → 2.5 / 4
+        close(similarity(&m, &rho, &zeta, &loc(), None), 0.625);
+        // A different sensor shares nothing.
+        let hand = obs(
+            "proprioception",
+            &[("x", Value::Int(3)), ("y", Value::Int(1))],
+        );
+        close(similarity(&m, &rho, &hand, &loc(), None), 0.0);
+        // A property the schema's object lacks scores 0: colour only → 1 / 4.
+        let partial = obs("visual", &[("shape", sym("cube"))]);
+        close(similarity(&m, &rho, &partial, &loc(), None), 0.25);
+    }
+
+    #[test]
+    fn similarity_footnote_2_ranged_numbers() {
+        let spec = BodySpec {
+            actions: vec![],
+            ranges: vec![PropRange {
+                sensor: "visual".into(),
+                prop: "x".into(),
+                min: 0.0,
+                max: 4.0,
+            }],
+        };
+        let m = Matcher::new(&spec, 0.0);
+        // |3 − 1| / 4 = 0.5 → 0.5 + 0.5 · 0.5 = 0.75
+        close(
+            m.prop_sim("visual", "x", &Value::Int(3), &Value::Int(1)),
+            0.75,
+        );
+        // Farthest apart: 0.5; no range known: 0.5
+        close(
+            m.prop_sim("visual", "x", &Value::Int(4), &Value::Int(0)),
+            0.5,
+        );
+        close(
+            m.prop_sim("visual", "y", &Value::Int(4), &Value::Int(3)),
+            0.5,
+        );
+        // Tolerance 10 % of the range: 0.4 apart is the same.
+        let t = Matcher::new(&spec, 0.1);
+        assert!(t.same("visual", "x", &Value::Float(2.0), &Value::Float(2.4)));
+        assert!(!t.same("visual", "x", &Value::Float(2.0), &Value::Float(2.5)));
+    }
+
+    #[test]
+    fn authors_similarity_weighs_coordinates_25_percent() {
+        let m = Matcher::new(&BodySpec::default(), 0.0);
+        let novel = obs(
+            "visual",
+            &[
+                ("colour", sym("blue")),
+                ("shape", sym("cube")),
+                ("x", Value::Int(3)),
+                ("y", Value::Int(1)),
+            ],
+        );
+        let cube = obs(
+            "visual",
+            &[
+                ("colour", sym("red")),
+                ("shape", sym("cube")),
+                ("x", Value::Int(1)),
+                ("y", Value::Int(3)),
+            ],
+        );
+        let hand = Observation {
+            sensor: "proprioception".into(),
+            body: true,
+            props: [
+                ("x".to_string(), Value::Int(3)),
+                ("y".to_string(), Value::Int(1)),
+            ]
+            .into_iter()
+            .collect(),
+        };
+        // 0.75 · (0.5 + 1)/2 + 0.25 · (0.5 + 0.5)/2 = 0.5625 + 0.125
+        close(similarity_authors(&m, &novel, &cube, &loc(), true), 0.6875);
+        // Against the bootstrap reach's hand position: only the coordinates, both the same.
+        close(similarity_authors(&m, &novel, &hand, &loc(), true), 0.25);
+        // Without location arguments coordinates do not count.
+        close(similarity_authors(&m, &novel, &cube, &loc(), false), 0.75);
+    }
+
+    #[test]
+    fn mean_plus_sample_variance_by_hand() {
+        close(mean_plus_variance(&[]), 0.0);
+        close(mean_plus_variance(&[0.3]), 0.3);
+        // mean 0.5, sample variance ((−0.5)² + 0.5²) / 1 = 0.5
+        close(mean_plus_variance(&[0.0, 1.0]), 1.0);
+    }
+
+    #[test]
+    fn chain_diff_counts_changes_across_links() {
+        use crate::agent::schema::{ActionTemplate, Pattern, SchemaId};
+        let mk = |pre: &[Observation], post: &[Observation]| Schema {
+            id: SchemaId(0),
+            action: ActionTemplate {
+                name: "a".into(),
+                args: vec![],
+            },
+            pre: pre.iter().map(Pattern::of).collect(),
+            post: post.iter().map(Pattern::of).collect(),
+            activations: 0,
+            successes: 0,
+            last_run: 0,
+            generalised: false,
+            bootstrap: false,
+            sources: vec![],
+            focus: vec![],
+        };
+        let a = obs("visual", &[("x", Value::Int(1))]);
+        let b = obs("touch", &[("holding", Value::Bool(false))]);
+        let c = obs("touch", &[("holding", Value::Bool(true))]);
+        let s1 = mk(&[a.clone()], &[a.clone(), b.clone()]);
+        let s2 = mk(&[a.clone(), b.clone()], &[a.clone(), c.clone()]);
+        // Diff(s1, s2): post(s2) \ pre(s1) = {c}, pre(s1) \ post(s2) = {} → 1
+        let st = ChainStatics::of(&[&s1, &s2]);
+        assert_eq!(
+            st,
+            ChainStatics {
+                paper_diff: 1,
+                authors_links: 0
+            }
+        );
+        // Paper chain excitation: min(1 / (2 · 2), 1) · e^0 · 1 = 0.25
+        let mem = Memory::default();
+        let m = Matcher::default();
+        let ctx = Ctx {
+            model: ExcitationModel::Paper,
+            weights: Weights::default(),
+            memory: &mem,
+            matcher: &m,
+            ws: &[],
+            now: 3,
+        };
+        let chain = Chain {
+            id: crate::agent::schema::ChainId(0),
+            members: vec![],
+            activations: 0,
+            successes: 0,
+            last_run: 0,
+            motor: false,
+            failed_at: None,
+        };
+        close(score_chain(&ctx, &chain, &[&s1, &s2], st).excitation, 0.25);
+        // Run at step 2 and succeeded: 0.25 · e^(−1.1 · 2/3) · 1
+        let ran = Chain {
+            activations: 1,
+            successes: 1,
+            last_run: 2,
+            ..chain.clone()
+        };
+        close(
+            score_chain(&ctx, &ran, &[&s1, &s2], st).excitation,
+            0.25 * (-1.1f64 * 2.0 / 3.0).exp(),
+        );
+        // Authors: the final postconditions not present now (2 of 2) + links 0 → 2 / 4 = 0.5
+        let ctx = Ctx {
+            model: ExcitationModel::Authors,
+            ..ctx
+        };
+        close(score_chain(&ctx, &chain, &[&s1, &s2], st).excitation, 0.5);
+    }
+
+    #[test]
+    fn max_sim_is_per_schema() {
+        // Two schemas scored in turn: the second's similarity is not lifted by the first's
+        // (Alg. 1 line 4 never resets MaxSim; here it is per (object, schema)).
+        use crate::agent::schema::{ActionTemplate, Binding, Pattern, SchemaId};
+        let cube = obs("visual", &[("colour", sym("red")), ("shape", sym("cube"))]);
+        let ball = obs("visual", &[("colour", sym("blue")), ("shape", sym("ball"))]);
+        let mk = |post: &Observation| Schema {
+            id: SchemaId(0),
+            action: ActionTemplate {
+                name: "a".into(),
+                args: vec![],
+            },
+            pre: vec![],
+            post: vec![Pattern::of(post)],
+            activations: 0,
+            successes: 0,
+            last_run: 0,
+            generalised: false,
+            bootstrap: false,
+            sources: vec![],
+            focus: vec![],
+        };
+        let mem = Memory::default();
+        let m = Matcher::default();
+        let ws = [cube.clone()];
+        let ctx = Ctx {
+            model: ExcitationModel::Paper,
+            weights: Weights::default(),
+            memory: &mem,
+            matcher: &m,
+            ws: &ws,
+            now: 1,
+        };
+        let first = score_schema(&ctx, &mk(&cube), &Binding::default(), &[&cube], false);
+        let second = score_schema(&ctx, &mk(&ball), &Binding::default(), &[&cube], false);
+        close(first.similarity, 1.0);
+        close(second.similarity, 0.5);
+        // Eq. 6 and 8 by hand for the first: φ = 0.5 · 1 + 0.5 · (1 − 0) = 1; 0.6 · 1 + 0.4 · 1
+        close(first.excitation, 1.0);
+        // Second: φ = 0.5 · 0.5 + 0.5 = 0.75 → 0.6 · 0.75 + 0.4 = 0.85
+        close(second.excitation, 0.85);
+    }
+}

@@ -1,0 +1,251 @@
+//! One test per reading of the paper in docs/model.md that the other suites do not cover, on
+//! the mock grid body.
+
+mod common;
+
+use dps::agent::{Agent, Memory, Mode, StepKind};
+use dps::body::Body;
+
+fn exp2_agent() -> (common::Grid, Agent) {
+    let (g, cfg) = common::exp2();
+    let a = Agent::new(cfg, g.spec().clone());
+    (g, a)
+}
+
+#[test]
+fn empty_post_succeeds() {
+    // The bootstrap grasp predicts nothing, so it cannot fail.
+    let (mut g, cfg) = common::exp2();
+    let cfg = dps::agent::AgentConfig {
+        bootstrap: vec![common::plain("grasp")],
+        ..cfg
+    };
+    let mut a = Agent::new(cfg, g.spec().clone());
+    let st = a.step(&mut g).unwrap();
+    assert_eq!(st.actions[0].to_string(), "grasp");
+    assert!(st.success);
+    // It changed the grip, which it did not predict: a schema records that.
+    assert_eq!(st.learned.len(), 1);
+}
+
+#[test]
+fn learning_needs_a_change_and_is_stored_once() {
+    let (mut g, mut a) = exp2_agent();
+    // reach 1 3: the hand moves as predicted, but touch appears: learned.
+    let first = a.step(&mut g).unwrap();
+    assert_eq!(first.actions[0].to_string(), "reach 1 3");
+    assert_eq!(first.learned, ["s27"]);
+    let s = &a.memory().schemas()[27];
+    assert_eq!(s.action.to_string(), "reach 1 3");
+    // Preconditions: the world before without the hand position the reach sets; grip stays.
+    let pre: Vec<String> = s.pre.iter().map(|p| p.to_string()).collect();
+    assert!(
+        pre.contains(&"proprioception { grip: 0 }".to_string()),
+        "{pre:?}"
+    );
+    assert!(!pre.iter().any(|p| p.contains("x: 0")), "{pre:?}");
+    // Postconditions: the whole world after.
+    assert_eq!(s.post.len(), 4);
+    // The same experience again is not stored again.
+    let n = a.memory().schemas().len();
+    let mut g2 = g0_like();
+    let mut b = a.clone();
+    let again = b.step(&mut g2).unwrap();
+    if again.actions[0].to_string() == "reach 1 3" {
+        assert!(again.learned.is_empty());
+        assert_eq!(b.memory().schemas().len(), n);
+    }
+}
+
+fn g0_like() -> common::Grid {
+    common::exp2().0
+}
+
+#[test]
+fn nothing_changes_nothing_learned() {
+    // Holding the cube, grasp again: grip stays 1, the world is the same, nothing is learned.
+    let (mut g, cfg) = common::exp2();
+    let cfg = dps::agent::AgentConfig {
+        bootstrap: vec![common::plain("grasp")],
+        ..cfg
+    };
+    g.hand = (1, 3);
+    g.act(&dps::body::ActionCall::new("grasp", vec![])).unwrap();
+    let mut a = Agent::new(cfg, g.spec().clone());
+    let st = a.step(&mut g).unwrap();
+    assert_eq!(st.actions[0].to_string(), "grasp");
+    assert!(st.learned.is_empty());
+}
+
+#[test]
+fn empty_cells_are_not_candidates() {
+    let (mut g, mut a) = exp2_agent();
+    let st = a.step(&mut g).unwrap();
+    // Only the reaches aimed at the cube and the hole compete (paper model).
+    let acts: Vec<&str> = st
+        .candidates
+        .iter()
+        .map(|c| c.actions[0].as_str())
+        .collect();
+    assert_eq!(acts, ["reach 1 3", "reach 3 1"]);
+}
+
+#[test]
+fn no_op_schemas_are_not_candidates() {
+    let (mut g, mut a) = exp2_agent();
+    a.step(&mut g).unwrap(); // the hand is now at the cube
+    let st = a.step(&mut g).unwrap();
+    assert!(
+        !st.candidates.iter().any(|c| c.actions == ["reach 1 3"]),
+        "reaching where the hand already is predicts no change"
+    );
+}
+
+#[test]
+fn chain_becomes_motor_program_after_four_successes() {
+    // The Exp. 2 play runs reach → grasp as a reflex four times, then as a motor program.
+    let (mut g, mut a) = exp2_agent();
+    let mut modes = Vec::new();
+    while g.present("cube") && modes.len() < 100 {
+        let st = a.step(&mut g).unwrap();
+        if st.kind == StepKind::Chain
+            && st.actions.iter().map(|x| x.to_string()).collect::<Vec<_>>()
+                == ["reach 1 3", "grasp"]
+        {
+            modes.push(st.mode);
+        }
+    }
+    assert!(modes.len() >= 5, "{modes:?}");
+    assert_eq!(
+        &modes[..5],
+        &[
+            Mode::Reflex,
+            Mode::Reflex,
+            Mode::Reflex,
+            Mode::Reflex,
+            Mode::Motor
+        ]
+    );
+    let c = a
+        .graph()
+        .chains
+        .into_iter()
+        .find(|c| c.members.len() == 2 && c.motor_program);
+    assert!(c.is_some());
+}
+
+/// The grid, with the cube moved away right after the first action it is sent.
+struct Sabotage(common::Grid);
+impl Body for Sabotage {
+    fn spec(&self) -> &dps::body::BodySpec {
+        self.0.spec()
+    }
+    fn perceive(&mut self) -> Result<Vec<dps::body::Observation>, dps::body::BodyError> {
+        self.0.perceive()
+    }
+    fn act(
+        &mut self,
+        c: &dps::body::ActionCall,
+    ) -> Result<dps::body::Performed, dps::body::BodyError> {
+        let r = self.0.act(c);
+        let cube = &mut self.0.objects[0];
+        cube.x = 4;
+        cube.y = 4;
+        r
+    }
+}
+
+#[test]
+fn a_failing_reflex_stops_and_sits_out_the_next_step() {
+    // Play, reset, and exploit in a world that moves the cube as soon as the agent acts: the
+    // 4-chain's first reach finds no cube, the reflex stops there.
+    let (g0, cfg) = common::exp2();
+    let mut g = g0.clone();
+    let mut a = Agent::new(cfg, g.spec().clone());
+    while g.present("cube") {
+        a.step(&mut g).unwrap();
+    }
+    let mut body = Sabotage(g0.clone());
+    let st = a.step(&mut body).unwrap();
+    assert_eq!(st.kind, StepKind::Chain);
+    assert_eq!(st.mode, Mode::Reflex);
+    assert!(!st.success);
+    assert_eq!(st.actions.len(), 1, "stopped after the first mismatch");
+    assert!(
+        !st.learned.is_empty(),
+        "the surprise is recorded as a schema"
+    );
+    let failed = st.id.clone();
+    // The world is back to normal: the failed chain is not a candidate in the next step.
+    let mut g = g0.clone();
+    let next = a.step(&mut g).unwrap();
+    assert!(!next.candidates.iter().any(|c| c.id == failed));
+}
+
+#[test]
+fn body_error_mid_chain_keeps_memory_consistent() {
+    // Run the Exp. 2 play, reset, and fail the body on the second action of the exploit chain.
+    let (g0, cfg) = common::exp2();
+    let mut g = g0.clone();
+    let mut a = Agent::new(cfg, g.spec().clone());
+    while g.present("cube") {
+        a.step(&mut g).unwrap();
+    }
+    let mut g = g0.clone();
+    g.fail_on_act = Some(2);
+    let time = a.memory().time();
+    let total = |a: &Agent| -> (u32, u32) {
+        a.memory()
+            .chains()
+            .iter()
+            .fold((0, 0), |(x, y), c| (x + c.activations, y + c.successes))
+    };
+    let runs = |a: &Agent| -> u32 { a.memory().schemas().iter().map(|s| s.activations).sum() };
+    let (acts, succ) = total(&a);
+    let schema_runs = runs(&a);
+    let err = a.step(&mut g).unwrap_err();
+    assert!(err.message.contains("lost"));
+    // The clock advanced, the chain counts one activation and no success, the first schema ran.
+    assert_eq!(a.memory().time(), time + 1);
+    assert_eq!(total(&a), (acts + 1, succ));
+    assert_eq!(runs(&a), schema_runs + 1);
+    // The memory still serialises and resumes.
+    let json = serde_json::to_string(a.memory()).unwrap();
+    let back: Memory = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.schemas().len(), a.memory().schemas().len());
+}
+
+#[test]
+fn memory_round_trips_and_resumes_identically() {
+    let (g0, cfg) = common::exp2();
+    let mut g = g0.clone();
+    let mut a = Agent::new(cfg.clone(), g.spec().clone());
+    for _ in 0..12 {
+        a.step(&mut g).unwrap();
+    }
+    let json = serde_json::to_string(a.memory()).unwrap();
+    let mem: Memory = serde_json::from_str(&json).unwrap();
+    let mut b = Agent::with_memory(cfg, g.spec().clone(), mem);
+    assert_eq!(serde_json::to_string(b.memory()).unwrap(), json);
+    let mut g2 = g.clone();
+    for _ in 0..20 {
+        let x = a.step(&mut g).unwrap();
+        let y = b.step(&mut g2).unwrap();
+        assert_eq!(
+            serde_json::to_string(&x).unwrap(),
+            serde_json::to_string(&y).unwrap()
+        );
+    }
+    assert_eq!(a.graph(), b.graph());
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let run = || {
+        let (mut g, mut a) = exp2_agent();
+        (0..30)
+            .map(|_| serde_json::to_string(&a.step(&mut g).unwrap()).unwrap())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(), run());
+}
