@@ -573,7 +573,7 @@ mod tests {
         let a = obs("visual", &[("x", Value::Int(1))]);
         let b = obs("touch", &[("holding", Value::Bool(false))]);
         let c = obs("touch", &[("holding", Value::Bool(true))]);
-        let s1 = mk(&[a.clone()], &[a.clone(), b.clone()]);
+        let s1 = mk(std::slice::from_ref(&a), &[a.clone(), b.clone()]);
         let s2 = mk(&[a.clone(), b.clone()], &[a.clone(), c.clone()]);
         // Diff(s1, s2): post(s2) \ pre(s1) = {c}, pre(s1) \ post(s2) = {} → 1
         let st = ChainStatics::of(&[&s1, &s2]);
