@@ -249,3 +249,22 @@ fn runs_are_deterministic() {
     };
     assert_eq!(run(), run());
 }
+
+#[test]
+fn a_hand_edited_memory_cannot_break_ids() {
+    let (mut g, mut a) = exp2_agent();
+    for _ in 0..12 {
+        a.step(&mut g).unwrap();
+    }
+    let mut v: serde_json::Value = serde_json::to_value(a.memory()).unwrap();
+    v["schemas"][3]["id"] = serde_json::json!(999);
+    v["chains"].as_array_mut().unwrap().push(serde_json::json!({
+        "id": 0, "members": [1, 99999], "activations": 0, "successes": 0, "last_run": 0, "motor": false
+    }));
+    let mem: Memory = serde_json::from_value(v).unwrap();
+    assert_eq!(mem.schemas()[3].id.to_string(), "s3");
+    assert_eq!(mem.chains().len(), a.memory().chains().len());
+    let (_, cfg) = common::exp2();
+    let mut b = Agent::with_memory(cfg, g.spec().clone(), mem);
+    b.step(&mut g).unwrap();
+}

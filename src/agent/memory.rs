@@ -79,9 +79,24 @@ struct MemoryData {
 
 impl From<MemoryData> for Memory {
     fn from(d: MemoryData) -> Memory {
+        // Ids are positions; a hand-edited file cannot make them disagree, and chains whose
+        // members are not stored are dropped rather than trusted.
+        let mut schemas = d.schemas;
+        for (i, s) in schemas.iter_mut().enumerate() {
+            s.id = SchemaId(i as u32);
+        }
+        let n = schemas.len();
+        let mut chains: Vec<Chain> = d
+            .chains
+            .into_iter()
+            .filter(|c| c.members.iter().all(|m| (m.0 as usize) < n))
+            .collect();
+        for (i, c) in chains.iter_mut().enumerate() {
+            c.id = ChainId(i as u32);
+        }
         let mut m = Memory {
-            schemas: d.schemas,
-            chains: d.chains,
+            schemas,
+            chains,
             time: d.time,
             stats: d.stats.into_iter().collect(),
             location_props: d.location_props,

@@ -261,7 +261,7 @@ impl Agent {
             if any_aimed && targets.is_empty() {
                 continue;
             }
-            if self.memory.schema(*id).pre.len() < specificity[call] {
+            if self.memory.schema(*id).pre.len() < specificity.get(call).copied().unwrap_or(0) {
                 continue;
             }
             let s = self.memory.schema(*id);
