@@ -72,3 +72,19 @@ fn only_the_schema_term_separates_the_actions_once_both_are_learned() {
     assert_eq!(press.habituation, squish.habituation);
     assert_ne!(press.lambda, squish.lambda);
 }
+
+#[test]
+fn order_of_the_two_actions_does_not_matter() {
+    // With squish declared first the same threshold comes out.
+    for k in 1..=9 {
+        let w4 = f64::from(k) / 10.0;
+        let (mut g, mut cfg) = common::exp1b(w4);
+        cfg.bootstrap.reverse();
+        let mut agent = Agent::new(cfg, g.spec().clone());
+        let a: Vec<String> = (0..10)
+            .map(|_| agent.step(&mut g).unwrap().actions[0].to_string())
+            .collect();
+        let expect = if k <= 4 { 0 } else { 7 };
+        assert_eq!(switches(&a), expect, "ω4 {w4}: {a:?}");
+    }
+}

@@ -19,8 +19,21 @@ const NOVEL: [(&str, &str, &str, &str); 4] = [
 /// Familiarise (4 reaches, hand reset after each), add the novel object at (3, 1), and return
 /// the agent's first step of stage `test` and the familiarisation actions.
 fn first_test_step(model: ExcitationModel, w1: f64, novel: usize) -> (Step, Vec<String>) {
+    first_test_step_in(model, w1, novel, false)
+}
+
+fn first_test_step_in(
+    model: ExcitationModel,
+    w1: f64,
+    novel: usize,
+    y_major: bool,
+) -> (Step, Vec<String>) {
     let (mut g, mut cfg) = common::exp1a(w1);
     cfg.excitation = model;
+    if y_major {
+        cfg.bootstrap
+            .sort_by_key(|b| (b.action.args[1].clone(), b.action.args[0].clone()));
+    }
     let mut agent = Agent::new(cfg, g.spec().clone());
     let mut fam = Vec::new();
     for _ in 0..4 {
@@ -107,4 +120,18 @@ fn authors_identity_ignores_location_paper_does_not() {
         novel_p.novelty > fam_p.novelty + 0.3,
         "{novel_p:?} {fam_p:?}"
     );
+}
+
+#[test]
+fn flips_do_not_depend_on_bootstrap_order() {
+    for model in [ExcitationModel::Paper, ExcitationModel::Authors] {
+        for n in 0..4 {
+            for k in 5..=9 {
+                let w1 = f64::from(k) / 10.0;
+                let a = first_test_step_in(model, w1, n, false).0.actions[0].to_string();
+                let b = first_test_step_in(model, w1, n, true).0.actions[0].to_string();
+                assert_eq!(a, b, "{model:?} {} at {w1}", NOVEL[n].0);
+            }
+        }
+    }
 }

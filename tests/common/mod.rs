@@ -106,18 +106,6 @@ impl Grid {
             },
             PropRange {
                 sensor: "proprioception".into(),
-                prop: "x".into(),
-                min: 0.0,
-                max: (w - 1) as f64,
-            },
-            PropRange {
-                sensor: "proprioception".into(),
-                prop: "y".into(),
-                min: 0.0,
-                max: (h - 1) as f64,
-            },
-            PropRange {
-                sensor: "proprioception".into(),
                 prop: "grip".into(),
                 min: 0.0,
                 max: 1.0,
