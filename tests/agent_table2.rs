@@ -125,12 +125,12 @@ fn authors_identity_ignores_location_paper_does_not() {
 #[test]
 fn flips_do_not_depend_on_bootstrap_order() {
     for model in [ExcitationModel::Paper, ExcitationModel::Authors] {
-        for n in 0..4 {
+        for (n, novel) in NOVEL.iter().enumerate() {
             for k in 5..=9 {
                 let w1 = f64::from(k) / 10.0;
                 let a = first_test_step_in(model, w1, n, false).0.actions[0].to_string();
                 let b = first_test_step_in(model, w1, n, true).0.actions[0].to_string();
-                assert_eq!(a, b, "{model:?} {} at {w1}", NOVEL[n].0);
+                assert_eq!(a, b, "{model:?} {} at {w1}", novel.0);
             }
         }
     }
