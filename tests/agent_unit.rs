@@ -40,7 +40,7 @@ fn learning_needs_a_change_and_is_stored_once() {
     // Preconditions: the world before without the hand position the reach sets; grip stays.
     let pre: Vec<String> = s.pre.iter().map(|p| p.to_string()).collect();
     assert!(
-        pre.contains(&"proprioception { grip: 0 }".to_string()),
+        pre.contains(&"proprioception { grip: 0.0 }".to_string()),
         "{pre:?}"
     );
     assert!(!pre.iter().any(|p| p.contains("x: 0")), "{pre:?}");

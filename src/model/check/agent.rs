@@ -212,10 +212,12 @@ impl Checker<'_> {
                 ast::Generator::Cell(x, y, _) => {
                     vars.push((x.name.clone(), vec![]));
                     vars.push((y.name.clone(), vec![]));
+                    // Column by column (x outer): the order is the bootstrap schemas' age, which
+                    // breaks excitation ties (docs/model.md, docs/language.md).
                     let mut next = Vec::new();
                     for t in &tuples {
-                        for yy in 0..self.height {
-                            for xx in 0..self.width {
+                        for xx in 0..self.width {
+                            for yy in 0..self.height {
                                 let mut t2 = t.clone();
                                 t2.push(xx);
                                 t2.push(yy);
