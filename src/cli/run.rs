@@ -138,6 +138,14 @@ pub fn play(
     if let Some(path) = &args.memory_out
         && let Err(e) = prepare::write_memory(path, agent.memory())
     {
+        // What was learned is not lost: it goes to a file that can be written.
+        let fallback = std::env::temp_dir().join(format!("dps-memory-{}.json", std::process::id()));
+        if prepare::write_memory(&fallback, agent.memory()).is_ok() {
+            eprintln!(
+                "note: the memory was saved to `{}` instead",
+                fallback.display()
+            );
+        }
         failures.push(miette::Report::new(*e));
     }
     if let Some(e) = trace_error {
