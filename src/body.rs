@@ -165,6 +165,25 @@ pub enum ParamKind {
     Bool,
 }
 
+impl ParamKind {
+    /// What a value of this kind is, in words, for diagnostics ("a whole number from 0 to 4").
+    pub fn describe(&self) -> String {
+        match self {
+            ParamKind::Int { min, max } => format!("a whole number from {min} to {max}"),
+            ParamKind::Float { min, max } => format!("a number from {min} to {max}"),
+            ParamKind::Sym { choices } => format!(
+                "one of {}",
+                choices
+                    .iter()
+                    .map(|c| format!("`{c}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            ParamKind::Bool => "`true` or `false`".into(),
+        }
+    }
+}
+
 /// One named parameter of an action (`x` of `reach x y`).
 ///
 /// A parameter whose name is also an observed property (`x`, `y`) tells the agent which object

@@ -41,22 +41,6 @@ fn signature(spec: &crate::body::ActionSpec) -> String {
     s
 }
 
-fn kind_words(k: &ParamKind) -> String {
-    match k {
-        ParamKind::Int { min, max } => format!("a whole number from {min} to {max}"),
-        ParamKind::Float { min, max } => format!("a number from {min} to {max}"),
-        ParamKind::Sym { choices } => format!(
-            "one of {}",
-            choices
-                .iter()
-                .map(|c| format!("`{c}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        ParamKind::Bool => "`true` or `false`".into(),
-    }
-}
-
 /// Parse `reach 2 2` (or `reach(2, 2)`) into a call checked against the body's actions.
 pub fn parse_action(spec: &BodySpec, text: &str) -> Result<ActionCall, Problem> {
     let ws = words(text);
@@ -125,12 +109,12 @@ pub fn parse_action(spec: &BodySpec, text: &str) -> Result<ActionCall, Problem> 
                 "dps::simulate::bad_argument",
                 format!("`{w}` is not a value for `{}` of `{}`", p.name, action.name),
             )
-            .help(format!("`{}` is {}", p.name, kind_words(&p.kind)));
+            .help(format!("`{}` is {}", p.name, &p.kind.describe()));
             return Err(point(
                 pr,
                 text,
                 *range,
-                &format!("not {}", kind_words(&p.kind)),
+                &format!("not {}", &p.kind.describe()),
             ));
         };
         let one = ActionCall::new(action.name.clone(), vec![v.clone()]);
@@ -202,7 +186,7 @@ pub fn check_call(spec: &BodySpec, call: &ActionCall) -> Result<(), Problem> {
                 "dps::simulate::out_of_range",
                 format!("`{v}` is not a value for `{}` of `{}`", p.name, action.name),
             )
-            .help(format!("`{}` is {}", p.name, kind_words(&p.kind))));
+            .help(format!("`{}` is {}", p.name, &p.kind.describe())));
         }
     }
     Ok(())

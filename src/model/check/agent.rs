@@ -367,7 +367,7 @@ impl Checker<'_> {
                                         p.name
                                     ),
                                     a.span,
-                                    format!("must be {}", kind_words(&p.kind)),
+                                    format!("must be {}", p.kind.describe()),
                                 )
                                 .help(
                                     "keep bootstrap arguments inside the action's parameter ranges",

@@ -958,22 +958,6 @@ pub fn signature(spec: &ActionSpec) -> String {
     s
 }
 
-pub fn kind_words(k: &ParamKind) -> String {
-    match k {
-        ParamKind::Int { min, max } => format!("a whole number from {min} to {max}"),
-        ParamKind::Float { min, max } => format!("a number from {min} to {max}"),
-        ParamKind::Sym { choices } => format!(
-            "one of {}",
-            choices
-                .iter()
-                .map(|c| format!("`{c}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        ParamKind::Bool => "`true` or `false`".into(),
-    }
-}
-
 /// A model value as an action argument of this kind, if it fits.
 pub fn to_body_value(v: &Val, k: &ParamKind) -> Option<body::Value> {
     match (v, k) {
