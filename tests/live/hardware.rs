@@ -498,8 +498,9 @@ fn dps_run_on_dps_serve_plays_as_dps_run_on_the_simulator() {
     let sim = actions_in(&dir.join("sim.jsonl"));
     let _ = std::fs::remove_dir_all(&dir);
     assert!(sim.len() >= 10, "{sim:?}");
-    // the same play, step for step, up to the ball dropping into the hole; there the simulator
-    // sees `until gone(ball)` hold, while a robot cannot see it and plays to the stage's limit
+    // the same play, step for step, for as long as the simulator plays (it stops early if it
+    // sees `until gone(ball)` hold); a robot cannot see that and plays to the stage's limit
+    assert!(robot.len() >= sim.len(), "{} robot steps", robot.len());
     assert_eq!(robot[..sim.len()], sim[..]);
-    assert!(robot.len() > sim.len(), "{} robot steps", robot.len());
+    assert_eq!(robot.len(), 100, "the play stage's `at most 100`");
 }
