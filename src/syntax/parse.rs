@@ -1014,6 +1014,27 @@ fn expr(cx: &Cx, p: P) -> Expr {
     expr_node(cx, p)
 }
 
+/// An operand under a run of prefix operators (`not`, unary `-`), folded by parity.
+fn prefixed(cx: &Cx, p: P, span: Span, op: Rule, wrap: fn(Box<Expr>) -> ExprKind) -> Expr {
+    let parts: Vec<P> = p.into_inner().collect();
+    let ops = parts.iter().filter(|q| q.as_rule() == op).count();
+    let inner = match parts.into_iter().find(|q| q.as_rule() != op) {
+        Some(q) => expr_node(cx, q),
+        None => Expr {
+            kind: ExprKind::Bool(false),
+            span,
+        },
+    };
+    if ops % 2 == 1 {
+        Expr {
+            kind: wrap(Box::new(inner)),
+            span,
+        }
+    } else {
+        inner
+    }
+}
+
 /// Build one expression node (and its children), within the node budget of the top-level
 /// expression it belongs to.
 fn expr_node(cx: &Cx, p: P) -> Expr {
@@ -1076,43 +1097,10 @@ fn expr_node(cx: &Cx, p: P) -> Expr {
             }
             acc
         }
-        Rule::not_expr => {
-            let parts: Vec<P> = p.into_inner().collect();
-            let nots = parts.iter().filter(|q| q.as_rule() == Rule::not_op).count();
-            let mut inner = match parts.into_iter().find(|q| q.as_rule() != Rule::not_op) {
-                Some(q) => expr_node(cx, q),
-                None => Expr {
-                    kind: ExprKind::Bool(false),
-                    span,
-                },
-            };
-            // `not not e` is `e`: only the parity matters, so no deep nesting is built.
-            if nots % 2 == 1 {
-                inner = Expr {
-                    kind: ExprKind::Not(Box::new(inner)),
-                    span,
-                };
-            }
-            inner
-        }
-        Rule::unary => {
-            let parts: Vec<P> = p.into_inner().collect();
-            let negs = parts.iter().filter(|q| q.as_rule() == Rule::neg).count();
-            let mut inner = match parts.into_iter().find(|q| q.as_rule() != Rule::neg) {
-                Some(q) => expr_node(cx, q),
-                None => Expr {
-                    kind: ExprKind::Bool(false),
-                    span,
-                },
-            };
-            if negs % 2 == 1 {
-                inner = Expr {
-                    kind: ExprKind::Neg(Box::new(inner)),
-                    span,
-                };
-            }
-            inner
-        }
+        // `not not e` is `e` and `--e` is `e`: only the parity matters, so no deep nesting is
+        // built.
+        Rule::not_expr => prefixed(cx, p, span, Rule::not_op, ExprKind::Not),
+        Rule::unary => prefixed(cx, p, span, Rule::neg, ExprKind::Neg),
         Rule::postfix => {
             let mut it = p.into_inner();
             let Some(first) = it.next() else {
