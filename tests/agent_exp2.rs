@@ -34,7 +34,7 @@ struct Run {
 
 fn run(model: ExcitationModel, ymaj: bool) -> Run {
     let (mut g, mut cfg) = common::exp2();
-    cfg.excitation = model;
+    cfg.set_excitation(model);
     if ymaj {
         y_major(&mut cfg);
     }

@@ -10,7 +10,7 @@ use dps::body::Body;
 
 fn actions(model: ExcitationModel, w4: f64) -> Vec<String> {
     let (mut g, mut cfg) = common::exp1b(w4);
-    cfg.excitation = model;
+    cfg.set_excitation(model);
     let mut agent = Agent::new(cfg, g.spec().clone());
     (0..10)
         .map(|_| agent.step(&mut g).unwrap().actions[0].to_string())

@@ -29,7 +29,7 @@ fn first_test_step_in(
     y_major: bool,
 ) -> (Step, Vec<String>) {
     let (mut g, mut cfg) = common::exp1a(w1);
-    cfg.excitation = model;
+    cfg.set_excitation(model);
     if y_major {
         cfg.bootstrap
             .sort_by_key(|b| (b.action.args[1].clone(), b.action.args[0].clone()));

@@ -107,7 +107,7 @@ fn table_2_row(name: &str, model: ExcitationModel) -> Vec<(f64, bool)> {
         .into_iter()
         .map(|w1| {
             let mut config = s.agent.clone();
-            config.excitation = model;
+            config.set_excitation(model);
             weights::set(&mut config.weights, "similarity", w1).unwrap_or(());
             let records = run(&s, config, 0);
             let first = steps(&records, "test")[0];

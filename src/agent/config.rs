@@ -31,7 +31,10 @@ impl Default for Weights {
     }
 }
 
-/// Which formulas score schemas and chains (see `docs/model.md`).
+/// A named set of [`Readings`]: `--excitation NAME` and `excitation NAME` in the agent block.
+///
+/// `paper` and `authors` reproduce `docs/experiments.md`; `play` is the default, the reading
+/// that plays best on the world suite while keeping the paper's results (`docs/model.md`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ExcitationModel {
@@ -40,15 +43,19 @@ pub enum ExcitationModel {
     Paper,
     /// The formulas of the authors' own implementation.
     Authors,
+    /// The paper's equations with the readings that let the agent play in worlds the paper
+    /// never described (object–action statistics, enabling links, focused conditions, ...).
+    Play,
 }
 
 impl ExcitationModel {
-    pub const NAMES: [&'static str; 2] = ["paper", "authors"];
+    pub const NAMES: [&'static str; 3] = ["paper", "authors", "play"];
 
     pub fn from_name(name: &str) -> Option<Self> {
         match name {
             "paper" => Some(ExcitationModel::Paper),
             "authors" => Some(ExcitationModel::Authors),
+            "play" => Some(ExcitationModel::Play),
             _ => None,
         }
     }
@@ -57,7 +64,386 @@ impl ExcitationModel {
         match self {
             ExcitationModel::Paper => "paper",
             ExcitationModel::Authors => "authors",
+            ExcitationModel::Play => "play",
         }
+    }
+
+    /// The readings this preset stands for.
+    pub fn readings(self) -> Readings {
+        match self {
+            ExcitationModel::Paper => Readings::PAPER,
+            ExcitationModel::Authors => Readings::AUTHORS,
+            ExcitationModel::Play => Readings::PLAY,
+        }
+    }
+}
+
+/// Declares a switch: an enum whose variants have the names users write (`habituation: pair`).
+macro_rules! switch {
+    ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum $name { $($(#[$vdoc])* $variant),+ }
+        impl $name {
+            /// The names users write, in declaration order.
+            pub const NAMES: &'static [&'static str] = &[$($text),+];
+            pub fn from_name(s: &str) -> Option<Self> {
+                match s { $($text => Some($name::$variant),)+ _ => None }
+            }
+            pub fn name(self) -> &'static str {
+                match self { $($name::$variant => $text),+ }
+            }
+        }
+    };
+}
+
+switch! {
+    /// Eq. 1: how a perceived object is compared with a schema's objects.
+    Similarity {
+        /// Eq. 1 and footnote 2: same sensor, property by property, averaged.
+        Eq1 = "eq1",
+        /// The authors' code: location properties weigh 25 %, whatever the sensor.
+        Authors = "authors",
+    }
+}
+
+switch! {
+    /// Which objects a schema is scored by (Alg. 1's loop over objects).
+    Aim {
+        /// The objects its action is aimed at (object–action pairs; section 2).
+        Pair = "pair",
+        /// Every perceived object, as the authors' code does.
+        Scene = "scene",
+    }
+}
+
+switch! {
+    /// Eq. 8: how the per-object excitations φ are combined.
+    ObjectTerm {
+        /// The mean (eq. 8 as written).
+        Mean = "mean",
+        /// Mean plus sample variance (the authors' code).
+        MeanVariance = "mean_variance",
+    }
+}
+
+switch! {
+    /// Eq. 2: novelty as a function of τ1.
+    Novelty {
+        /// `(1 + cos(4.75 τ1)) / 2`.
+        Eq2 = "eq2",
+        /// `1 − 4 (τ1 (1.55 − 1.2 τ1))²` (the authors' code).
+        Authors = "authors",
+    }
+}
+
+switch! {
+    /// What novelty and habituation (eqs. 2–5) are counted per.
+    Keys {
+        /// One count per property value (`visual colour red`, `visual x 3`).
+        Feature = "feature",
+        /// Per object without its location (the authors' code: an identical cube elsewhere is
+        /// the same).
+        Kind = "kind",
+        /// Per whole object perception.
+        Object = "object",
+        /// Per object–action pair: grasping a familiar cube is still new.
+        Pair = "pair",
+    }
+}
+
+switch! {
+    /// Eqs. 4–5: which executions habituate.
+    Habituation {
+        /// Eq. 4: schemas containing the perception that ran at least twice, mean `T_s / T_c`.
+        Eq4 = "eq4",
+        /// The authors' code: the last three executions, once there are three.
+        Recent3 = "recent3",
+    }
+}
+
+switch! {
+    /// Eq. 7: a schema's reliability λ.
+    Lambda {
+        /// `S_r · e^(−1.1 T_s / T_c)`.
+        Eq7 = "eq7",
+        /// `e^(−1.1 T_s / T_c) · (1 + successes) / (1 + activations)` (the authors' code).
+        Authors = "authors",
+    }
+}
+
+switch! {
+    /// Alg. 1 lines 28–41: how a chain is scored against schemas.
+    ChainScore {
+        /// `min(Diff / 2 len, 1) · recency · C_r`, on its own scale.
+        Diff = "diff",
+        /// The authors' code (final postconditions not present now, members' recency).
+        Authors = "authors",
+        /// Eq. 8 for a chain: `ω3 · (its members' object part) + ω4 · min(Diff / 2 len, 1) ·
+        /// recency · C_r`, on the schemas' scale, so habituation fades a chain too.
+        Eq8 = "eq8",
+    }
+}
+
+switch! {
+    /// How a chain's recency decays.
+    Recency {
+        /// Eq. 7's `e^(−1.1 T_last / T_c)` (never below e^−1.1 ≈ 0.33).
+        Eq7 = "eq7",
+        /// `1 − e^(−(T_c − T_last) / 3)`: just run, near 0; recovers over a few steps.
+        Elapsed = "elapsed",
+    }
+}
+
+switch! {
+    /// Section 2.2.1: what a failed chain rules out in the next step(s).
+    Failure {
+        /// The chain that failed.
+        Chain = "chain",
+        /// Every chain with the same action sequence.
+        Actions = "actions",
+    }
+}
+
+switch! {
+    /// Alg. 1 line 20/42: how equal excitations are decided.
+    Ties {
+        /// The older schema or chain (lower id) wins, as the authors' code does.
+        Age = "age",
+        /// A seeded random choice among the equals (`--seed`): different infants.
+        Random = "random",
+    }
+}
+
+switch! {
+    /// What a learned schema's conditions keep.
+    Conditions {
+        /// The whole world state before (pre) and after (post).
+        World = "world",
+        /// The objects the action was aimed at, the objects it changed, and the body.
+        Focus = "focus",
+    }
+}
+
+switch! {
+    /// Section 2.2: when schema `s` links to schema `t` in the pre/post graph.
+    Links {
+        /// `post(s)` ≅ `pre(t)` and `t` would still change something.
+        Entail = "entail",
+        /// And `s` brings about a property value `pre(t)` requires (`s` enables `t`).
+        Enable = "enable",
+    }
+}
+
+/// Every reading of the paper the agent makes where the paper is silent, ambiguous or
+/// inconsistent, as one switch each (`docs/model.md`). The excitation and learning code consult
+/// this struct only; the presets are named sets of it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Readings {
+    pub similarity: Similarity,
+    pub aim: Aim,
+    pub object_term: ObjectTerm,
+    pub novelty: Novelty,
+    pub keys: Keys,
+    pub habituation: Habituation,
+    pub lambda: Lambda,
+    pub chain: ChainScore,
+    pub recency: Recency,
+    pub failure: Failure,
+    /// How many steps a failure rules out (section 2.2.1: the next one).
+    pub sit_out: u32,
+    pub ties: Ties,
+    pub conditions: Conditions,
+    pub links: Links,
+}
+
+/// A `--set`/`model { }` problem, in words.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct ReadingError {
+    pub message: String,
+    /// The names or values that would have been accepted (for did-you-mean).
+    pub expected: Vec<&'static str>,
+}
+
+impl Readings {
+    /// The paper's equations as `docs/model.md` reads them.
+    pub const PAPER: Readings = Readings {
+        similarity: Similarity::Eq1,
+        aim: Aim::Pair,
+        object_term: ObjectTerm::Mean,
+        novelty: Novelty::Eq2,
+        keys: Keys::Feature,
+        habituation: Habituation::Eq4,
+        lambda: Lambda::Eq7,
+        chain: ChainScore::Diff,
+        recency: Recency::Eq7,
+        failure: Failure::Chain,
+        sit_out: 1,
+        ties: Ties::Age,
+        conditions: Conditions::World,
+        links: Links::Entail,
+    };
+
+    /// The authors' implementation.
+    pub const AUTHORS: Readings = Readings {
+        similarity: Similarity::Authors,
+        aim: Aim::Scene,
+        object_term: ObjectTerm::MeanVariance,
+        novelty: Novelty::Authors,
+        keys: Keys::Kind,
+        habituation: Habituation::Recent3,
+        lambda: Lambda::Authors,
+        chain: ChainScore::Authors,
+        recency: Recency::Eq7,
+        failure: Failure::Chain,
+        sit_out: 1,
+        ties: Ties::Age,
+        conditions: Conditions::World,
+        links: Links::Entail,
+    };
+
+    /// The default: the paper's equations with the readings chosen on the world suite.
+    pub const PLAY: Readings = Readings {
+        keys: Keys::Pair,
+        chain: ChainScore::Eq8,
+        failure: Failure::Actions,
+        ties: Ties::Random,
+        conditions: Conditions::Focus,
+        links: Links::Enable,
+        ..Readings::PAPER
+    };
+
+    /// The switch names, as users write them.
+    pub const NAMES: [&'static str; 14] = [
+        "similarity",
+        "aim",
+        "object_term",
+        "novelty",
+        "keys",
+        "habituation",
+        "lambda",
+        "chain",
+        "recency",
+        "failure",
+        "sit_out",
+        "ties",
+        "conditions",
+        "links",
+    ];
+
+    /// The values a switch takes (`sit_out` takes a whole number of steps).
+    pub fn values(name: &str) -> Option<&'static [&'static str]> {
+        Some(match name {
+            "similarity" => Similarity::NAMES,
+            "aim" => Aim::NAMES,
+            "object_term" => ObjectTerm::NAMES,
+            "novelty" => Novelty::NAMES,
+            "keys" => Keys::NAMES,
+            "habituation" => Habituation::NAMES,
+            "lambda" => Lambda::NAMES,
+            "chain" => ChainScore::NAMES,
+            "recency" => Recency::NAMES,
+            "failure" => Failure::NAMES,
+            "sit_out" => &["1", "2", "3", "5", "10"],
+            "ties" => Ties::NAMES,
+            "conditions" => Conditions::NAMES,
+            "links" => Links::NAMES,
+            _ => return None,
+        })
+    }
+
+    /// The current value of a switch, as users write it.
+    pub fn get(&self, name: &str) -> Option<String> {
+        Some(match name {
+            "similarity" => self.similarity.name().into(),
+            "aim" => self.aim.name().into(),
+            "object_term" => self.object_term.name().into(),
+            "novelty" => self.novelty.name().into(),
+            "keys" => self.keys.name().into(),
+            "habituation" => self.habituation.name().into(),
+            "lambda" => self.lambda.name().into(),
+            "chain" => self.chain.name().into(),
+            "recency" => self.recency.name().into(),
+            "failure" => self.failure.name().into(),
+            "sit_out" => self.sit_out.to_string(),
+            "ties" => self.ties.name().into(),
+            "conditions" => self.conditions.name().into(),
+            "links" => self.links.name().into(),
+            _ => return None,
+        })
+    }
+
+    /// Set one switch by name (`keys`, `pair`).
+    pub fn set(&mut self, name: &str, value: &str) -> Result<(), ReadingError> {
+        let Some(values) = Readings::values(name) else {
+            return Err(ReadingError {
+                message: format!("unknown reading `{name}`"),
+                expected: Readings::NAMES.to_vec(),
+            });
+        };
+        let bad = || ReadingError {
+            message: format!(
+                "`{value}` is not a value of `{name}`; it takes {}",
+                if name == "sit_out" {
+                    "a whole number of steps from 1 to 1000".to_string()
+                } else {
+                    values
+                        .iter()
+                        .map(|v| format!("`{v}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                }
+            ),
+            expected: if name == "sit_out" {
+                Vec::new()
+            } else {
+                values.to_vec()
+            },
+        };
+        fn pick<T>(
+            v: Option<T>,
+            slot: &mut T,
+            bad: impl Fn() -> ReadingError,
+        ) -> Result<(), ReadingError> {
+            *slot = v.ok_or_else(bad)?;
+            Ok(())
+        }
+        match name {
+            "similarity" => pick(Similarity::from_name(value), &mut self.similarity, bad),
+            "aim" => pick(Aim::from_name(value), &mut self.aim, bad),
+            "object_term" => pick(ObjectTerm::from_name(value), &mut self.object_term, bad),
+            "novelty" => pick(Novelty::from_name(value), &mut self.novelty, bad),
+            "keys" => pick(Keys::from_name(value), &mut self.keys, bad),
+            "habituation" => pick(Habituation::from_name(value), &mut self.habituation, bad),
+            "lambda" => pick(Lambda::from_name(value), &mut self.lambda, bad),
+            "chain" => pick(ChainScore::from_name(value), &mut self.chain, bad),
+            "recency" => pick(Recency::from_name(value), &mut self.recency, bad),
+            "failure" => pick(Failure::from_name(value), &mut self.failure, bad),
+            "sit_out" => pick(
+                value.parse::<u32>().ok().filter(|n| (1..=1000).contains(n)),
+                &mut self.sit_out,
+                bad,
+            ),
+            "ties" => pick(Ties::from_name(value), &mut self.ties, bad),
+            "conditions" => pick(Conditions::from_name(value), &mut self.conditions, bad),
+            _ => pick(Links::from_name(value), &mut self.links, bad),
+        }
+    }
+
+    /// `name=value` pairs of every switch, in [`Readings::NAMES`] order (for traces and labels).
+    pub fn pairs(&self) -> Vec<(&'static str, String)> {
+        Readings::NAMES
+            .iter()
+            .map(|n| (*n, self.get(n).unwrap_or_default()))
+            .collect()
+    }
+}
+
+impl Default for Readings {
+    fn default() -> Self {
+        ExcitationModel::default().readings()
     }
 }
 
@@ -92,7 +478,14 @@ impl Default for MotorProgramThreshold {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AgentConfig {
     pub weights: Weights,
+    /// The preset the readings started from (a label: `readings` decide).
     pub excitation: ExcitationModel,
+    /// Every reading of the paper, one switch each (`model { ... }`, `--set`).
+    #[serde(default)]
+    pub readings: Readings,
+    /// Seeds the random tie-breaking (`ties: random`); runs set it from `--seed`.
+    #[serde(default)]
+    pub seed: u64,
     /// Concrete bootstrap schemas (the checker expands "reach over every cell").
     pub bootstrap: Vec<BootstrapSchema>,
     /// The longest chain, in schemas (the paper: 5).
@@ -105,11 +498,21 @@ pub struct AgentConfig {
     pub trace_candidates: Option<usize>,
 }
 
+impl AgentConfig {
+    /// Switch to a preset: its name and all its readings.
+    pub fn set_excitation(&mut self, model: ExcitationModel) {
+        self.excitation = model;
+        self.readings = model.readings();
+    }
+}
+
 impl Default for AgentConfig {
     fn default() -> Self {
         AgentConfig {
             weights: Weights::default(),
             excitation: ExcitationModel::default(),
+            readings: Readings::default(),
+            seed: 0,
             bootstrap: Vec::new(),
             chain_limit: 5,
             motor_program: MotorProgramThreshold::default(),

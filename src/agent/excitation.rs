@@ -1,12 +1,15 @@
 //! The excitation models (section 2.1, eqs. 1–8; Alg. 1 lines 25–46 for chains).
 //!
-//! Two named models share the agent: `paper` (the equations as written, each schema scored by
-//! the objects its action aims at) and `authors` (the formulas of the authors' own code). Both
-//! are pure functions of the memory, the world state and the time; see `docs/model.md`.
+//! Every formula here consults the agent's [`Readings`] (one switch per reading of the paper);
+//! the presets `paper`, `authors` and `play` are named sets of them. All are pure functions of
+//! the memory, the world state and the time; see `docs/model.md`.
 
 use serde::Serialize;
 
-use super::config::{ExcitationModel, Weights};
+use super::config::{
+    Aim, ChainScore, Habituation, Lambda, Novelty, ObjectTerm, Readings, Recency, Similarity,
+    Weights,
+};
 use super::memory::{Memory, StatKey};
 use super::schema::{Binding, Chain, Matcher, Pattern, Schema};
 use crate::body::Observation;
@@ -46,12 +49,14 @@ fn ratio(t: u64, now: u64) -> f64 {
     if now == 0 { 0.0 } else { t as f64 / now as f64 }
 }
 
-/// Eq. 3: `τ1 = C(O_s) / C(O_e)`.
-fn tau1(mem: &Memory, key: &StatKey) -> f64 {
-    match mem.stat(key) {
-        Some(s) if s.perceived > 0 => s.in_schemas as f64 / s.perceived as f64,
-        _ => 0.0,
+/// Eq. 3: `τ1 = C(O_s) / C(O_e)`; the two counts may be kept under different keys
+/// (`keys: pair`: executions per object–action pair over perceptions per object).
+fn tau1(mem: &Memory, num: &StatKey, den: &StatKey) -> f64 {
+    let perceived = mem.stat(den).map_or(0, |s| s.perceived);
+    if perceived == 0 {
+        return 0.0;
     }
+    mem.stat(num).map_or(0, |s| s.in_schemas) as f64 / perceived as f64
 }
 
 /// Eq. 4: mean `T_s / T_c` over the schemas containing the perception executed at least twice.
@@ -181,7 +186,7 @@ pub fn similarity(
 
 /// Everything a score needs besides the candidate itself.
 pub struct Ctx<'a> {
-    pub model: ExcitationModel,
+    pub readings: Readings,
     pub weights: Weights,
     pub memory: &'a Memory,
     pub matcher: &'a Matcher,
@@ -190,27 +195,90 @@ pub struct Ctx<'a> {
     pub now: u64,
 }
 
-/// Per-object parts of the `paper` model (φ of eq. 6) for one object and one schema.
-fn paper_parts(ctx: &Ctx<'_>, rho: &Observation, post_objects: &[Observation]) -> (f64, f64, f64) {
+/// Novelty and habituation of one perceived object for a schema with this action (eqs. 2–5),
+/// counted as `readings.keys` says, averaged over the keys (`feature`: over its properties).
+fn novelty_habituation(ctx: &Ctx<'_>, rho: &Observation, action: &str) -> (f64, f64) {
     let mem = ctx.memory;
-    let sim = post_objects
-        .iter()
-        .map(|z| similarity(ctx.matcher, rho, z, &mem.location_props, None))
-        .fold(0.0, f64::max);
-    // Per-feature novelty and habituation, averaged over the object's properties.
-    let n = rho.props.len().max(1) as f64;
-    let mut nov = 0.0;
-    let mut hab = 0.0;
-    for key in Memory::feature_keys(rho) {
-        nov += novelty_paper(tau1(mem, &key));
-        hab += habituation(tau2_paper(mem, &key, ctx.now));
+    let r = ctx.readings;
+    let keys = mem.stat_keys(rho, action);
+    let n = if r.keys == super::config::Keys::Feature {
+        rho.props.len().max(1) as f64
+    } else {
+        keys.len().max(1) as f64
+    };
+    let (mut nov, mut hab) = (0.0, 0.0);
+    for (num, den) in &keys {
+        let t1 = tau1(mem, num, den);
+        nov += match r.novelty {
+            Novelty::Eq2 => novelty_paper(t1),
+            Novelty::Authors => novelty_authors(t1),
+        };
+        hab += habituation(match r.habituation {
+            Habituation::Eq4 => tau2_paper(mem, num, ctx.now),
+            Habituation::Recent3 => tau2_authors(mem, num, ctx.now),
+        });
     }
-    (sim, nov / n, hab / n)
+    (nov / n, hab / n)
+}
+
+/// An object part and the means of its terms: `(object part, similarity, novelty, habituation)`.
+pub(crate) type ObjectPart = (f64, f64, f64, f64);
+
+/// The object part of eq. 8 for one schema and the objects it is scored by, with the means
+/// of its terms for the trace: `(object part, similarity, novelty, habituation)`.
+pub(crate) fn object_part(
+    ctx: &Ctx<'_>,
+    s: &Schema,
+    binding: &Binding,
+    objects: &[&Observation],
+    has_location_args: bool,
+) -> ObjectPart {
+    let w = ctx.weights;
+    let r = ctx.readings;
+    let mem = ctx.memory;
+    let post: Vec<Observation> = s
+        .post
+        .iter()
+        .filter(|p| r.similarity == Similarity::Authors || !p.body)
+        .filter_map(|p| p.instantiate(binding))
+        .collect();
+    let (mut ss, mut sn, mut sh) = (0.0, 0.0, 0.0);
+    let mut phis = Vec::with_capacity(objects.len());
+    for rho in objects {
+        let sim = post
+            .iter()
+            .map(|z| match r.similarity {
+                Similarity::Eq1 => similarity(ctx.matcher, rho, z, &mem.location_props, None),
+                Similarity::Authors => {
+                    similarity_authors(ctx.matcher, rho, z, &mem.location_props, has_location_args)
+                }
+            })
+            .fold(0.0, f64::max);
+        let (nov, hab) = novelty_habituation(ctx, rho, &s.action.name);
+        phis.push(w.similarity * sim + w.novelty * (nov - hab));
+        ss += sim;
+        sn += nov;
+        sh += hab;
+    }
+    let m = objects.len().max(1) as f64;
+    let object = match r.object_term {
+        ObjectTerm::Mean => phis.iter().sum::<f64>() / m,
+        ObjectTerm::MeanVariance => mean_plus_variance(&phis),
+    };
+    (object, ss / m, sn / m, sh / m)
+}
+
+/// A schema's λ (eq. 7 or the authors' form).
+pub(crate) fn lambda(ctx: &Ctx<'_>, s: &Schema) -> f64 {
+    match ctx.readings.lambda {
+        Lambda::Eq7 => lambda_paper(s.success_rate(), s.last_run, ctx.now),
+        Lambda::Authors => lambda_authors(s.successes, s.activations, s.last_run, ctx.now),
+    }
 }
 
 /// The excitation of one (instantiated) schema (Alg. 1 lines 7–23, eq. 8). `targets` are the
-/// objects its action is aimed at (the `paper` model's object–action pairs); the `authors`
-/// model scores every perceived object instead, as the authors' code does.
+/// objects its action is aimed at (`aim: pair`, the object–action pairs); `aim: scene` scores
+/// every perceived object instead, as the authors' code does.
 pub fn score_schema(
     ctx: &Ctx<'_>,
     s: &Schema,
@@ -218,75 +286,23 @@ pub fn score_schema(
     targets: &[&Observation],
     has_location_args: bool,
 ) -> Scores {
-    let w = ctx.weights;
-    let (mut ss, mut sn, mut sh) = (0.0, 0.0, 0.0);
-    let mut phis = Vec::with_capacity(targets.len());
-    match ctx.model {
-        ExcitationModel::Paper => {
-            let post_objects: Vec<Observation> = s
-                .post
-                .iter()
-                .filter(|p| !p.body)
-                .filter_map(|p| p.instantiate(binding))
-                .collect();
-            for rho in targets {
-                let (sim, nov, hab) = paper_parts(ctx, rho, &post_objects);
-                phis.push(w.similarity * sim + w.novelty * (nov - hab));
-                ss += sim;
-                sn += nov;
-                sh += hab;
-            }
-            let m = targets.len().max(1) as f64;
-            let object = phis.iter().sum::<f64>() / m;
-            let lambda = lambda_paper(s.success_rate(), s.last_run, ctx.now);
-            Scores {
-                excitation: w.object * object + w.schema * lambda,
-                similarity: ss / m,
-                novelty: sn / m,
-                habituation: sh / m,
-                lambda,
-            }
+    let scene: Vec<&Observation>;
+    let objects = match ctx.readings.aim {
+        Aim::Pair => targets,
+        Aim::Scene => {
+            scene = ctx.ws.iter().filter(|o| !o.body).collect();
+            &scene[..]
         }
-        ExcitationModel::Authors => {
-            let mem = ctx.memory;
-            let post: Vec<Observation> = s
-                .post
-                .iter()
-                .filter_map(|p| p.instantiate(binding))
-                .collect();
-            let objects: Vec<&Observation> = ctx.ws.iter().filter(|o| !o.body).collect();
-            for o in &objects {
-                let sim = post
-                    .iter()
-                    .map(|o2| {
-                        similarity_authors(
-                            ctx.matcher,
-                            o,
-                            o2,
-                            &mem.location_props,
-                            has_location_args,
-                        )
-                    })
-                    .fold(0.0, f64::max);
-                let key = mem.object_key(o);
-                let nov = novelty_authors(tau1(mem, &key));
-                let hab = habituation(tau2_authors(mem, &key, ctx.now));
-                phis.push(w.similarity * sim + w.novelty * (nov - hab));
-                ss += sim;
-                sn += nov;
-                sh += hab;
-            }
-            let m = objects.len().max(1) as f64;
-            let object = mean_plus_variance(&phis);
-            let lambda = lambda_authors(s.successes, s.activations, s.last_run, ctx.now);
-            Scores {
-                excitation: w.object * object + w.schema * lambda,
-                similarity: ss / m,
-                novelty: sn / m,
-                habituation: sh / m,
-                lambda,
-            }
-        }
+    };
+    let (object, similarity, novelty, habituation) =
+        object_part(ctx, s, binding, objects, has_location_args);
+    let lambda = lambda(ctx, s);
+    Scores {
+        excitation: ctx.weights.object * object + ctx.weights.schema * lambda,
+        similarity,
+        novelty,
+        habituation,
+        lambda,
     }
 }
 
@@ -335,23 +351,51 @@ impl ChainStatics {
     }
 }
 
+/// A chain's recency: eq. 7's form, or one that recovers with the steps since its last run.
+fn chain_recency(r: Recency, last_run: u64, now: u64) -> f64 {
+    match r {
+        Recency::Eq7 => (-1.1 * ratio(last_run, now)).exp(),
+        Recency::Elapsed if last_run == 0 => 1.0,
+        Recency::Elapsed => 1.0 - (-(now.saturating_sub(last_run) as f64) / 3.0).exp(),
+    }
+}
+
 /// The excitation of a chain (Alg. 1 lines 28–41). `Diff` is defined in docs/model.md.
-pub fn score_chain(ctx: &Ctx<'_>, chain: &Chain, members: &[&Schema], st: ChainStatics) -> Scores {
+/// `object` is the chain's object part (eq. 8 for chains, `chain: eq8`): the mean of its
+/// members' object parts, computed by the caller, which knows what each member is aimed at.
+pub fn score_chain(
+    ctx: &Ctx<'_>,
+    chain: &Chain,
+    members: &[&Schema],
+    st: ChainStatics,
+    object: Option<ObjectPart>,
+) -> Scores {
     let len = members.len().max(1) as f64;
-    match ctx.model {
-        ExcitationModel::Paper => {
+    let r = ctx.readings;
+    match r.chain {
+        ChainScore::Diff | ChainScore::Eq8 => {
             // Diff is "an excitation": the change, capped at 1, fading with the chain's own
             // recency as λ does (eq. 7); then times C_r (line 36).
-            let recency = (-1.1 * ratio(chain.last_run, ctx.now)).exp();
-            let ex =
-                (f64::from(st.paper_diff) / (2.0 * len)).min(1.0) * recency * chain.success_rate();
+            let recency = chain_recency(r.recency, chain.last_run, ctx.now);
+            let promise = (f64::from(st.paper_diff) / (2.0 * len)).min(1.0);
+            let ex = promise * recency * chain.success_rate();
+            if r.chain == ChainScore::Diff {
+                return Scores {
+                    excitation: ex,
+                    lambda: recency * chain.success_rate(),
+                    ..Scores::default()
+                };
+            }
+            let (obj, similarity, novelty, habituation) = object.unwrap_or_default();
             Scores {
-                excitation: ex,
-                lambda: recency * chain.success_rate(),
-                ..Scores::default()
+                excitation: ctx.weights.object * obj + ctx.weights.schema * ex,
+                similarity,
+                novelty,
+                habituation,
+                lambda: ex,
             }
         }
-        ExcitationModel::Authors => {
+        ChainScore::Authors => {
             let last = members
                 .last()
                 .map(|s| concrete(&s.post))
@@ -588,7 +632,7 @@ mod tests {
         let mem = Memory::default();
         let m = Matcher::default();
         let ctx = Ctx {
-            model: ExcitationModel::Paper,
+            readings: Readings::PAPER,
             weights: Weights::default(),
             memory: &mem,
             matcher: &m,
@@ -604,7 +648,10 @@ mod tests {
             motor: false,
             failed_at: None,
         };
-        close(score_chain(&ctx, &chain, &[&s1, &s2], st).excitation, 0.25);
+        close(
+            score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,
+            0.25,
+        );
         // Run at step 2 and succeeded: 0.25 · e^(−1.1 · 2/3) · 1
         let ran = Chain {
             activations: 1,
@@ -613,15 +660,18 @@ mod tests {
             ..chain.clone()
         };
         close(
-            score_chain(&ctx, &ran, &[&s1, &s2], st).excitation,
+            score_chain(&ctx, &ran, &[&s1, &s2], st, None).excitation,
             0.25 * (-1.1f64 * 2.0 / 3.0).exp(),
         );
         // Authors: the final postconditions not present now (2 of 2) + links 0 → 2 / 4 = 0.5
         let ctx = Ctx {
-            model: ExcitationModel::Authors,
+            readings: Readings::AUTHORS,
             ..ctx
         };
-        close(score_chain(&ctx, &chain, &[&s1, &s2], st).excitation, 0.5);
+        close(
+            score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,
+            0.5,
+        );
     }
 
     #[test]
@@ -651,7 +701,7 @@ mod tests {
         let m = Matcher::default();
         let ws = [cube.clone()];
         let ctx = Ctx {
-            model: ExcitationModel::Paper,
+            readings: Readings::PAPER,
             weights: Weights::default(),
             memory: &mem,
             matcher: &m,

@@ -10,6 +10,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use petgraph::graph::{DiGraph, NodeIndex};
 use serde::{Deserialize, Serialize};
 
+use super::config::{Habituation, Keys, Links, Novelty, Readings};
 use super::excitation::ChainStatics;
 use super::schema::{Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term};
 use crate::body::{Observation, Value};
@@ -26,6 +27,17 @@ pub enum StatKey {
     },
     /// The object perception without its location properties: the `authors` model's identity.
     Object {
+        sensor: String,
+        props: Vec<(String, Value)>,
+    },
+    /// The whole object perception (`keys: object`; the denominator of `keys: pair`).
+    Whole {
+        sensor: String,
+        props: Vec<(String, Value)>,
+    },
+    /// An object perception and the action done with it (`keys: pair`).
+    Pair {
+        action: String,
         sensor: String,
         props: Vec<(String, Value)>,
     },
@@ -64,6 +76,8 @@ pub struct Memory {
     pub(crate) param_names: BTreeMap<String, Vec<String>>,
     /// How values compare (tolerance, ranges), for the links and the indexes; not saved.
     pub(crate) matcher: Matcher,
+    /// The readings the statistics and links follow (from the agent block; not saved).
+    pub(crate) readings: Readings,
     pub(crate) index: Index,
 }
 
@@ -102,6 +116,7 @@ impl From<MemoryData> for Memory {
             location_props: d.location_props,
             param_names: BTreeMap::new(),
             matcher: Matcher::default(),
+            readings: Readings::default(),
             index: Index::default(),
         };
         m.reindex(Matcher::default());
@@ -168,6 +183,7 @@ impl Memory {
             location_props,
             param_names: BTreeMap::new(),
             matcher: Matcher::default(),
+            readings: Readings::default(),
             index: Index::default(),
         }
     }
@@ -308,6 +324,7 @@ impl Memory {
                 // A link needs the next schema to change something from here.
                 if matcher.satisfied(&ts.pre, &post_obs, &Default::default())
                     && !matcher.satisfied(&ts.post, &post_obs, &Default::default())
+                    && self.linkable(s, ts)
                 {
                     outs.push(t);
                 }
@@ -338,6 +355,7 @@ impl Memory {
                     .collect();
                 if matcher.satisfied(&s.pre, &obs, &Default::default())
                     && !matcher.satisfied(&s.post, &obs, &Default::default())
+                    && self.linkable(ss, s)
                 {
                     ins.push(src);
                 }
@@ -356,6 +374,12 @@ impl Memory {
                 .graph
                 .update_edge(NodeIndex::new(src as usize), me, w);
         }
+    }
+
+    /// The `links` reading's extra condition on an edge `s → t` (entailment is checked by the
+    /// caller).
+    fn linkable(&self, s: &Schema, t: &Schema) -> bool {
+        self.readings.links == Links::Entail || super::links::enables(&self.matcher, s, t)
     }
 
     /// Schemas that may be satisfied by `ws` (a superset of the applicable ones, sorted by
@@ -432,6 +456,47 @@ impl Memory {
         id
     }
 
+    /// The keys an object perception is counted under for novelty and habituation (eqs. 2–5):
+    /// `(numerator, denominator)` pairs, the numerator counting `C(O_s)` and habituation, the
+    /// denominator `C(O_e)`. They differ only for `keys: pair`, whose perceptions are counted
+    /// per object and whose executions per object–action pair.
+    pub(crate) fn stat_keys(&self, o: &Observation, action: &str) -> Vec<(StatKey, StatKey)> {
+        match self.readings.keys {
+            Keys::Feature => Self::feature_keys(o).map(|k| (k.clone(), k)).collect(),
+            Keys::Kind => {
+                let k = self.object_key(o);
+                vec![(k.clone(), k)]
+            }
+            Keys::Object => {
+                let k = self.whole_key(o);
+                vec![(k.clone(), k)]
+            }
+            Keys::Pair => {
+                let whole = self.whole_key(o);
+                let StatKey::Whole { sensor, props } = whole.clone() else {
+                    return Vec::new();
+                };
+                vec![(
+                    StatKey::Pair {
+                        action: action.to_string(),
+                        sensor,
+                        props,
+                    },
+                    whole,
+                )]
+            }
+        }
+    }
+
+    /// The keys a perception is counted under when it is perceived (`C(O_e)`).
+    fn perceived_keys(&self, o: &Observation) -> Vec<StatKey> {
+        match self.readings.keys {
+            Keys::Feature => Self::feature_keys(o).collect(),
+            Keys::Kind => vec![self.object_key(o)],
+            Keys::Object | Keys::Pair => vec![self.whole_key(o)],
+        }
+    }
+
     /// The `paper` model's keys of an object perception: one per property value.
     pub(crate) fn feature_keys(o: &Observation) -> impl Iterator<Item = StatKey> + '_ {
         o.props.iter().map(|(k, v)| StatKey::Feature {
@@ -454,25 +519,39 @@ impl Memory {
         }
     }
 
-    /// Count a perceived world state (`C(O_e)`, eq. 3), once per time step, under both models'
-    /// keys.
+    /// The whole perception as one key; with a numeric tolerance, numbers are taken to the
+    /// tolerance's grid so that a noisy re-perception of the same object is the same object.
+    pub(crate) fn whole_key(&self, o: &Observation) -> StatKey {
+        StatKey::Whole {
+            sensor: o.sensor.clone(),
+            props: o
+                .props
+                .iter()
+                .map(|(k, v)| (k.clone(), self.matcher.quantise(&o.sensor, k, v)))
+                .collect(),
+        }
+    }
+
+    /// Count a perceived world state (`C(O_e)`, eq. 3), once per time step.
     pub(crate) fn count_perceived(&mut self, ws: &[Observation]) {
         let mut keys = BTreeSet::new();
         for o in ws.iter().filter(|o| !o.body) {
-            keys.extend(Self::feature_keys(o));
-            keys.insert(self.object_key(o));
+            keys.extend(self.perceived_keys(o));
         }
         for k in keys {
             self.stats.entry(k).or_default().perceived += 1;
         }
     }
 
-    /// `paper`, `C(O_s)` (eq. 3): the property values of the perceptions an executed or learned
-    /// schema is about (its focus) that were observed, at most once per time step.
-    pub(crate) fn count_featured(&mut self, featured: &[Observation], t: u64) {
+    /// `novelty: eq2`, `C(O_s)` (eq. 3): the perceptions an executed or learned schema is about
+    /// (its focus) that were observed, at most once per time step.
+    pub(crate) fn count_featured(&mut self, featured: &[Observation], action: &str, t: u64) {
+        if self.readings.novelty != Novelty::Eq2 {
+            return;
+        }
         let mut keys = BTreeSet::new();
         for o in featured.iter().filter(|o| !o.body) {
-            keys.extend(Self::feature_keys(o));
+            keys.extend(self.stat_keys(o, action).into_iter().map(|(n, _)| n));
         }
         for k in keys {
             let st = self.stats.entry(k).or_default();
@@ -483,13 +562,16 @@ impl Memory {
         }
     }
 
-    /// `authors`, `C(O_s)`: each execution whose postconditions contained the perception
-    /// (identity without location) and in which it was observed.
-    pub(crate) fn count_confirmed(&mut self, confirmed: &[Observation]) {
+    /// `novelty: authors`, `C(O_s)`: each execution whose postconditions contained the
+    /// perception and in which it was observed.
+    pub(crate) fn count_confirmed(&mut self, confirmed: &[Observation], action: &str) {
+        if self.readings.novelty != Novelty::Authors {
+            return;
+        }
         let keys: BTreeSet<StatKey> = confirmed
             .iter()
             .filter(|o| !o.body)
-            .map(|o| self.object_key(o))
+            .flat_map(|o| self.stat_keys(o, action).into_iter().map(|(n, _)| n))
             .collect();
         for k in keys {
             self.stats.entry(k).or_default().in_schemas += 1;
@@ -497,8 +579,8 @@ impl Memory {
     }
 
     /// Record that a schema ran at step `t`, keeping the habituation statistics of the
-    /// perceptions it contains up to date without rescanning schemas: `paper` (eq. 4) over the
-    /// schema's focus, `authors` (last three executions) over its postconditions.
+    /// perceptions it contains up to date without rescanning schemas: `eq4` over the schema's
+    /// focus, `recent3` (the last three executions) over its postconditions.
     pub(crate) fn record_run(&mut self, id: SchemaId, t: u64) {
         let old_last = self.schemas[id.0 as usize].last_run;
         self.schemas[id.0 as usize].record_run(t);
@@ -507,31 +589,35 @@ impl Memory {
             return;
         }
         let acts = s.activations;
-        let mut feats = BTreeSet::new();
-        for p in s.focus.iter().filter(|p| !p.body) {
-            if let Some(o) = p.instantiate(&Default::default()) {
-                feats.extend(Self::feature_keys(&o));
+        let action = s.action.name.as_str();
+        let mut keys = BTreeSet::new();
+        match self.readings.habituation {
+            Habituation::Eq4 => {
+                for p in s.focus.iter().filter(|p| !p.body) {
+                    if let Some(o) = p.instantiate(&Default::default()) {
+                        keys.extend(self.stat_keys(&o, action).into_iter().map(|(n, _)| n));
+                    }
+                }
+            }
+            Habituation::Recent3 => {
+                for p in s.post.iter().filter(|p| !p.body) {
+                    if let Some(o) = p.instantiate(&Default::default()) {
+                        keys.extend(self.stat_keys(&o, action).into_iter().map(|(n, _)| n));
+                    }
+                }
             }
         }
-        let objs: BTreeSet<StatKey> = s
-            .post
-            .iter()
-            .filter(|p| !p.body)
-            .filter_map(|p| p.instantiate(&Default::default()))
-            .map(|o| self.object_key(&o))
-            .collect();
-        for k in feats {
+        let eq4 = self.readings.habituation == Habituation::Eq4;
+        for k in keys {
             let st = self.stats.entry(k).or_default();
-            if acts == 2 {
-                st.hab_n += 1;
-                st.hab_sum += t;
-            } else if acts > 2 {
-                st.hab_sum = st.hab_sum + t - old_last;
-            }
-        }
-        for k in objs {
-            let st = self.stats.entry(k).or_default();
-            if st.recent.last() != Some(&t) {
+            if eq4 {
+                if acts == 2 {
+                    st.hab_n += 1;
+                    st.hab_sum += t;
+                } else if acts > 2 {
+                    st.hab_sum = st.hab_sum + t - old_last;
+                }
+            } else if st.recent.last() != Some(&t) {
                 st.recent.push(t);
                 if st.recent.len() > 3 {
                     st.recent.remove(0);

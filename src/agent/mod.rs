@@ -11,6 +11,7 @@ pub mod config;
 pub mod excitation;
 mod generalise;
 pub mod graph;
+mod links;
 pub mod memory;
 #[cfg(test)]
 mod reference;
@@ -22,6 +23,7 @@ use serde::Serialize;
 
 use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
 pub use config::AgentConfig;
+use config::{Aim, ChainScore, Conditions, Failure, Ties};
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
@@ -85,6 +87,9 @@ pub struct Agent {
     spec: BodySpec,
     matcher: Matcher,
     memory: Memory,
+    /// `failure: actions`: when each action sequence last failed as a chain (rebuilt from the
+    /// chains on load; the chains' own `failed_at` is the record).
+    failed_actions: BTreeMap<Vec<ActionTemplate>, u64>,
 }
 
 /// A selectable thing in one step.
@@ -140,16 +145,31 @@ impl Agent {
             })
             .collect();
         let matcher = Matcher::new(&spec, config.tolerance);
-        if memory.matcher.agrees_with(&matcher) {
+        let relink = memory.readings.links != config.readings.links;
+        memory.readings = config.readings;
+        if memory.matcher.agrees_with(&matcher) && !relink {
             memory.matcher = matcher.clone();
         } else {
             memory.reindex(matcher.clone());
+        }
+        let mut failed_actions: BTreeMap<Vec<ActionTemplate>, u64> = BTreeMap::new();
+        for c in &memory.chains {
+            if let Some(t) = c.failed_at {
+                let key = c
+                    .members
+                    .iter()
+                    .map(|m| memory.schema(*m).action.clone())
+                    .collect();
+                let e = failed_actions.entry(key).or_insert(t);
+                *e = (*e).max(t);
+            }
         }
         let mut agent = Agent {
             config,
             spec,
             matcher,
             memory,
+            failed_actions,
         };
         if agent.memory.schemas.is_empty() {
             for b in agent.config.bootstrap.clone() {
@@ -197,7 +217,9 @@ impl Agent {
         let now = self.memory.time + 1;
         self.memory.count_perceived(&ws);
         let mut scored = self.score_all(&ws, now);
-        let Some(win) = winner(&scored) else {
+        let random =
+            (self.config.readings.ties == Ties::Random).then(|| tie_seed(self.config.seed, now));
+        let Some(win) = winner(&scored, random) else {
             return Err(BodyError::new("the agent has no schema it can apply")
                 .with_help("give the agent block at least one bootstrap schema"));
         };
@@ -233,7 +255,7 @@ impl Agent {
         // Chains first (this registers new ones in memory), then score everything.
         let chain_ids = self.find_chains(&applicable, now);
         let ctx = Ctx {
-            model: self.config.excitation,
+            readings: self.config.readings,
             weights: self.config.weights,
             memory: &self.memory,
             matcher: &self.matcher,
@@ -247,8 +269,8 @@ impl Agent {
             .iter()
             .map(|(_, _, call)| self.targets_in(call, &scene))
             .collect();
-        let any_aimed = self.config.excitation == config::ExcitationModel::Paper
-            && aimed.iter().any(|(t, _)| !t.is_empty());
+        let any_aimed =
+            self.config.readings.aim == Aim::Pair && aimed.iter().any(|(t, _)| !t.is_empty());
         // Of the applicable schemas for one action call, only the most specific (most
         // preconditions) speaks for it: it describes the present context best (docs/model.md).
         let mut specificity: BTreeMap<&ActionCall, usize> = BTreeMap::new();
@@ -257,7 +279,7 @@ impl Agent {
             let e = specificity.entry(call).or_insert(n);
             *e = (*e).max(n);
         }
-        for ((id, binding, call), (targets, located)) in applicable.iter().zip(aimed) {
+        for ((id, binding, call), (targets, located)) in applicable.iter().zip(aimed.iter()) {
             if any_aimed && targets.is_empty() {
                 continue;
             }
@@ -269,7 +291,7 @@ impl Agent {
             if !s.post.is_empty() && self.matcher.satisfied(&s.post, ws, binding) {
                 continue;
             }
-            let scores = excitation::score_schema(&ctx, s, binding, &targets, located);
+            let scores = excitation::score_schema(&ctx, s, binding, targets, *located);
             out.push(Scored {
                 pick: Pick::Schema {
                     id: *id,
@@ -282,6 +304,9 @@ impl Agent {
         }
         // Whether a schema's postconditions already hold, memoised per last member.
         let mut holds: BTreeMap<SchemaId, bool> = BTreeMap::new();
+        // `chain: eq8`: each member's object part, memoised per (member, first or not).
+        let eq8 = self.config.readings.chain == ChainScore::Eq8;
+        let mut parts: BTreeMap<(SchemaId, bool), Option<excitation::ObjectPart>> = BTreeMap::new();
         for (cid, statics) in chain_ids {
             let c = self.memory.chain(cid);
             let Some(&last) = c.members.last() else {
@@ -296,7 +321,23 @@ impl Agent {
                 continue;
             }
             let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
-            let scores = excitation::score_chain(&ctx, c, &members, statics);
+            let object = if eq8 {
+                let mut sum = (0.0, 0.0, 0.0, 0.0);
+                let mut n = 0.0;
+                for (i, m) in members.iter().enumerate() {
+                    let part = *parts
+                        .entry((m.id, i == 0))
+                        .or_insert_with(|| self.member_part(&ctx, m, i == 0, &scene));
+                    if let Some(p) = part {
+                        sum = (sum.0 + p.0, sum.1 + p.1, sum.2 + p.2, sum.3 + p.3);
+                        n += 1.0;
+                    }
+                }
+                (n > 0.0).then(|| (sum.0 / n, sum.1 / n, sum.2 / n, sum.3 / n))
+            } else {
+                None
+            };
+            let scores = excitation::score_chain(&ctx, c, &members, statics, object);
             out.push(Scored {
                 pick: Pick::Chain { id: cid },
                 scores,
@@ -304,6 +345,55 @@ impl Agent {
             });
         }
         out
+    }
+
+    /// A chain member's object part (eq. 8 for chains): the first member is scored by what its
+    /// action is aimed at now, the later ones by the objects they are about (their focus).
+    /// `None` when the member is about no object.
+    fn member_part(
+        &self,
+        ctx: &Ctx<'_>,
+        m: &Schema,
+        first: bool,
+        scene: &Scene<'_>,
+    ) -> Option<excitation::ObjectPart> {
+        let call = m.action.instantiate(&Binding::default())?;
+        let (objects, located) = if first {
+            self.targets_in(&call, scene)
+        } else {
+            let focus: Vec<Observation> = m
+                .focus
+                .iter()
+                .filter(|p| !p.body)
+                .filter_map(|p| p.instantiate(&Binding::default()))
+                .collect();
+            if focus.is_empty() {
+                return None;
+            }
+            let located = self.spec.action(&call.name).is_some_and(|a| {
+                a.params
+                    .iter()
+                    .any(|p| scene.observed.contains(p.name.as_str()))
+            });
+            let part = excitation::object_part(
+                ctx,
+                m,
+                &Binding::default(),
+                &focus.iter().collect::<Vec<_>>(),
+                located,
+            );
+            return Some(part);
+        };
+        if objects.is_empty() {
+            return None;
+        }
+        Some(excitation::object_part(
+            ctx,
+            m,
+            &Binding::default(),
+            &objects,
+            located,
+        ))
     }
 
     /// Schemas whose preconditions the world state satisfies, with their bindings and the
@@ -430,11 +520,27 @@ impl Agent {
                 self.extend_paths(&mut path, ChainStatics::default(), limit, &mut paths);
             }
         }
+        // A failure rules out the chain (or, `failure: actions`, every chain with its actions)
+        // for `sit_out` steps (section 2.2.1: the next one).
+        let sit_out = u64::from(self.config.readings.sit_out);
+        let recent = |f: u64| f < now && now - f <= sit_out;
+        self.failed_actions.retain(|_, f| recent(*f));
+        let by_actions =
+            self.config.readings.failure == Failure::Actions && !self.failed_actions.is_empty();
         let mut ids = Vec::with_capacity(paths.len());
         for (p, st) in paths {
             let c = self.memory.chain_for(&p);
-            if self.memory.chain(c).failed_at == Some(now - 1) && now > 1 {
+            if self.memory.chain(c).failed_at.is_some_and(recent) {
                 continue;
+            }
+            if by_actions {
+                let key: Vec<ActionTemplate> = p
+                    .iter()
+                    .map(|m| self.memory.schema(*m).action.clone())
+                    .collect();
+                if self.failed_actions.get(&key).is_some_and(|f| recent(*f)) {
+                    continue;
+                }
             }
             ids.push((c, st));
         }
@@ -594,6 +700,11 @@ impl Agent {
         } else {
             c.failed_at = Some(now);
             c.motor = false;
+            let key = members
+                .iter()
+                .map(|m| self.memory.schema(*m).action.clone())
+                .collect();
+            self.failed_actions.insert(key, now);
         }
         outcome?;
         Ok((StepKind::Chain, cid.to_string(), actions, mode, ok, learned))
@@ -653,7 +764,7 @@ impl Agent {
                 id: SchemaId(0),
                 action: ActionTemplate::of(call),
                 pre: self.preconditions(call, before),
-                post: after.iter().map(Pattern::of).collect(),
+                post: self.postconditions(call, before, after),
                 activations: 0,
                 successes: 0,
                 last_run: 0,
@@ -689,24 +800,27 @@ impl Agent {
                 .cloned()
                 .collect()
         };
-        self.memory.count_featured(&featured, now);
-        self.memory.count_confirmed(&confirmed);
+        self.memory.count_featured(&featured, &call.name, now);
+        self.memory.count_confirmed(&confirmed, &call.name);
         (success, learned)
     }
 }
 
 impl Agent {
     /// What held before an action, as the preconditions of the schema that records it: the
-    /// whole world state, except the body properties the action's own arguments set (the hand
-    /// position before `reach x y` is no condition of reaching; its grip is).
+    /// whole world state (`conditions: world`) or the objects the action was aimed at and the
+    /// body (`conditions: focus`), except the body properties the action's own arguments set
+    /// (the hand position before `reach x y` is no condition of reaching; its grip is).
     fn preconditions(&self, call: &ActionCall, before: &[Observation]) -> Vec<Pattern> {
         let set: BTreeSet<&String> = self
             .spec
             .action(&call.name)
             .map(|a| a.params.iter().map(|p| &p.name).collect())
             .unwrap_or_default();
+        let kept = self.kept(call, before);
         before
             .iter()
+            .filter(|o| kept.as_ref().is_none_or(|k| k.contains(o)))
             .map(|o| {
                 let mut p = Pattern::of(o);
                 if o.body {
@@ -719,9 +833,53 @@ impl Agent {
     }
 }
 
+impl Agent {
+    /// `conditions: focus`: the observations of a state a learned schema keeps (the body and
+    /// the objects the action is aimed at); `None` keeps the whole state.
+    fn kept<'a>(&self, call: &ActionCall, ws: &'a [Observation]) -> Option<Vec<&'a Observation>> {
+        if self.config.readings.conditions == Conditions::World {
+            return None;
+        }
+        let (targets, _) = self.targets(call, ws);
+        Some(
+            ws.iter()
+                .filter(|o| o.body || targets.contains(o))
+                .collect(),
+        )
+    }
+
+    /// What a learned schema predicts: the world after (`conditions: world`), or the body, the
+    /// objects the action is aimed at and whatever appeared (`conditions: focus`).
+    fn postconditions(
+        &self,
+        call: &ActionCall,
+        before: &[Observation],
+        after: &[Observation],
+    ) -> Vec<Pattern> {
+        match self.kept(call, after) {
+            None => after.iter().map(Pattern::of).collect(),
+            Some(kept) => after
+                .iter()
+                .filter(|o| kept.contains(o) || !before.contains(o))
+                .map(Pattern::of)
+                .collect(),
+        }
+    }
+}
+
+/// The seed of one step's random tie-break: the run's seed and the step, so a resumed run
+/// breaks its ties as an uninterrupted one would.
+fn tie_seed(seed: u64, now: u64) -> u64 {
+    // SplitMix64's finaliser spreads neighbouring steps over the whole range.
+    let mut z = seed ^ now.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 /// The winner (Alg. 1 lines 20 and 42): the most excited schema or chain; a chain wins an
 /// equal excitation, a longer chain wins among equal chains, then the older (lower id).
-fn winner(scored: &[Scored]) -> Option<usize> {
+fn winner(scored: &[Scored], random: Option<u64>) -> Option<usize> {
     let mut best_schema: Option<usize> = None;
     let mut best_chain: Option<usize> = None;
     for (i, s) in scored.iter().enumerate() {
@@ -752,7 +910,7 @@ fn winner(scored: &[Scored]) -> Option<usize> {
             }
         }
     }
-    match (best_schema, best_chain) {
+    let best = match (best_schema, best_chain) {
         (Some(s), Some(c)) => {
             if scored[c].scores.excitation + TIE >= scored[s].scores.excitation {
                 Some(c)
@@ -761,7 +919,27 @@ fn winner(scored: &[Scored]) -> Option<usize> {
             }
         }
         (s, c) => s.or(c),
-    }
+    }?;
+    let Some(seed) = random else {
+        return Some(best);
+    };
+    // `ties: random`: a seeded choice among everything the age rule would have decided.
+    let b = &scored[best];
+    let chain = matches!(b.pick, Pick::Chain { .. });
+    let equals: Vec<usize> = scored
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| {
+            matches!(s.pick, Pick::Chain { .. }) == chain
+                && s.len == b.len
+                && (s.scores.excitation - b.scores.excitation).abs() <= TIE
+        })
+        .map(|(i, _)| i)
+        .collect();
+    equals
+        .get((seed % equals.len().max(1) as u64) as usize)
+        .copied()
+        .or(Some(best))
 }
 
 /// Most excited first; ties as [`winner`] breaks them, so the list reads top-down.

@@ -23,7 +23,7 @@ impl Agent {
         let now = self.memory.time + 1;
         self.memory.count_perceived(ws);
         let scored = self.score_all(ws, now);
-        let w = winner(&scored)?;
+        let w = winner(&scored, None)?;
         let c = match &scored[w].pick {
             Pick::Schema { id, call, .. } => Choice::Schema(*id, call.clone()),
             Pick::Chain { id } => Choice::Chain(self.memory.chain(*id).members.clone()),
@@ -45,7 +45,7 @@ impl Agent {
         let schemas: &[Schema] = &self.memory.schemas;
         let mut chain_scores: Vec<(Vec<SchemaId>, f64)> = Vec::new();
         let ctx = Ctx {
-            model: self.config.excitation,
+            readings: self.config.readings,
             weights: self.config.weights,
             memory: &self.memory,
             matcher: &self.matcher,
@@ -64,7 +64,7 @@ impl Agent {
             let st = excitation::ChainStatics::of(&members);
             chain_scores.push((
                 p.clone(),
-                excitation::score_chain(&ctx, c, &members, st).excitation,
+                excitation::score_chain(&ctx, c, &members, st, None).excitation,
             ));
         }
         // Schemas: object–action pairs, the most specific per call, no no-ops (docs/model.md).
@@ -74,7 +74,7 @@ impl Agent {
             let e = most.entry(call.clone()).or_insert(0);
             *e = (*e).max(n);
         }
-        let paper = self.config.excitation == super::config::ExcitationModel::Paper;
+        let paper = self.config.readings.aim == super::config::Aim::Pair;
         let any_aimed = paper
             && applicable
                 .iter()
@@ -383,8 +383,9 @@ mod tests {
                 .iter()
                 .filter_map(|p| p.instantiate(&Default::default()))
                 .collect();
-            agent.memory.count_featured(&post, t);
-            agent.memory.count_confirmed(&post);
+            let action = agent.memory.schema(id).action.name.clone();
+            agent.memory.count_featured(&post, &action, t);
+            agent.memory.count_confirmed(&post, &action);
             time = t;
         }
         for ws in perceived {

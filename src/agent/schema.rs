@@ -295,6 +295,20 @@ impl Matcher {
         }
     }
 
+    /// A number taken to the tolerance's grid (`tolerance × range` wide cells), so that noisy
+    /// re-perceptions of one thing share a statistics key; other values unchanged.
+    pub fn quantise(&self, sensor: &str, prop: &str, v: &Value) -> Value {
+        let Some(x) = v.as_f64().filter(|_| self.tolerant()) else {
+            return v.clone();
+        };
+        let (lo, span) = match self.range(sensor, prop) {
+            Some((lo, hi)) if hi > lo => (lo, hi - lo),
+            _ => (0.0, 1.0),
+        };
+        let cell = self.tolerance * span;
+        Value::Int(((x - lo) / cell).round() as i64)
+    }
+
     /// `Sim(ρ_i, ζ_j)` for the same property (eq. 1): 1 when the same, otherwise 0.5; for numbers
     /// with a known range between 0.5 and 1.0 by distance (footnote 2).
     pub fn prop_sim(&self, sensor: &str, prop: &str, a: &Value, b: &Value) -> f64 {

@@ -78,9 +78,14 @@ pub struct AgentArgs {
     /// Override weights, e.g. `similarity=0.6,object=0.5` (partners follow to keep sums at 1).
     #[arg(long, value_name = "NAME=VALUE,...")]
     pub weights: Option<String>,
-    /// Excitation model: `paper` (eqs. 1–8) or `authors` (the authors' code).
+    /// Excitation preset: `play` (the default), `paper` (eqs. 1–8 as written) or `authors`
+    /// (the authors' code); `--set` then changes single readings.
     #[arg(long, value_name = "NAME")]
     pub excitation: Option<String>,
+    /// Set one reading of the paper, e.g. `--set keys=pair --set ties=random`
+    /// (docs/model.md lists them).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
     /// Start from a memory saved by `--memory-out`.
     #[arg(long, value_name = "FILE")]
     pub memory_in: Option<PathBuf>,

@@ -24,8 +24,13 @@ pub fn prepare(file: &Path, args: &AgentArgs) -> Result<Prepared, Failure> {
     let scenario = model::load(file).map_err(|d| Failure::Diagnostics(d.into()))?;
     let mut config = scenario.agent.clone();
     if let Some(name) = &args.excitation {
-        config.excitation = excitation_model(name)?;
+        config.set_excitation(excitation_model(name)?);
     }
+    for spec in &args.set {
+        crate::experiment::axes::apply_set(&mut config.readings, spec)
+            .map_err(|e| Failure::Usage(format!("--set: {e}")))?;
+    }
+    config.seed = args.seed;
     if let Some(spec) = &args.weights {
         weights::apply_overrides(&mut config.weights, spec)
             .map_err(|e| Failure::Usage(format!("--weights: {e}")))?;
@@ -50,7 +55,7 @@ pub fn excitation_model(name: &str) -> Result<ExcitationModel, Failure> {
                 .iter()
                 .map(|n| format!("`{n}`"))
                 .collect::<Vec<_>>()
-                .join(" and ")
+                .join(", ")
         ))
     })
 }

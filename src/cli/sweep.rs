@@ -8,19 +8,26 @@ use serde::Serialize;
 use super::prepare::{self, Prepared};
 use super::run::OutputError;
 use super::{CmdResult, Failure, SweepArgs};
-use crate::agent::config::{AgentConfig, Weights};
+use crate::agent::config::{AgentConfig, Readings, Weights};
+use crate::experiment::axes::{self, Axis};
 use crate::experiment::run::RunOptions;
 use crate::experiment::sim::simulate;
 use crate::experiment::trace::{Record, StepRecord};
-use crate::experiment::weights;
 use crate::model::{EntityKind, Scenario};
 use crate::output::plot::{self, Chart, Series};
 
 /// One point of the sweep and what the agent did there.
 #[derive(Debug, Serialize)]
 pub struct PointResult {
+    /// The swept values (`similarity=0.6 ties=random`).
+    pub point: String,
     pub weights: Weights,
+    /// The preset and every reading the point ran with.
+    pub excitation: String,
+    pub readings: Readings,
     pub steps: Vec<StepRecord>,
+    #[serde(skip)]
+    config: AgentConfig,
 }
 
 pub fn run(args: &SweepArgs) -> CmdResult {
@@ -31,10 +38,9 @@ pub fn run(args: &SweepArgs) -> CmdResult {
     } = prepare::prepare(&args.file, &args.agent)?;
     let mut axes = Vec::new();
     for v in &args.vary {
-        axes.push(weights::parse_axis(v).map_err(|e| Failure::Usage(format!("--vary: {e}")))?);
+        axes.push(axes::parse_axis(v).map_err(|e| Failure::Usage(format!("--vary: {e}")))?);
     }
-    let points =
-        grid(&config.weights, &axes).map_err(|e| Failure::Usage(format!("--vary: {e}")))?;
+    let points = axes::grid(&config, &axes).map_err(|e| Failure::Usage(format!("--vary: {e}")))?;
     let bar = if std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(points.len() as u64);
         bar.set_style(
@@ -47,8 +53,8 @@ pub fn run(args: &SweepArgs) -> CmdResult {
     };
     let results: Vec<Result<PointResult, Failure>> = points
         .par_iter()
-        .map(|w| {
-            let r = run_point(&scenario, &config, memory.clone(), *w, args);
+        .map(|point| {
+            let r = run_point(&scenario, point, &axes, memory.clone(), args);
             if let Some(b) = &bar {
                 b.inc(1);
             }
@@ -78,37 +84,20 @@ pub fn run(args: &SweepArgs) -> CmdResult {
     Ok(())
 }
 
-/// Every combination of the axes' points, first axis slowest.
-fn grid(base: &Weights, axes: &[(String, Vec<f64>)]) -> Result<Vec<Weights>, weights::WeightError> {
-    let mut points = vec![*base];
-    for (name, values) in axes {
-        let mut next = Vec::new();
-        for p in &points {
-            for v in values {
-                let mut w = *p;
-                weights::set(&mut w, name, *v)?;
-                next.push(w);
-            }
-        }
-        points = next;
-    }
-    Ok(points)
-}
-
 fn run_point(
     scenario: &Scenario,
     config: &AgentConfig,
+    axes: &[Axis],
     memory: Option<crate::agent::Memory>,
-    w: Weights,
     args: &SweepArgs,
 ) -> Result<PointResult, Failure> {
     let mut config = config.clone();
-    config.weights = w;
+    let w = config.weights;
     let options = RunOptions {
         candidates: args.candidates || args.plot.is_some(),
         stop: None,
     };
-    let (_, records) = simulate(scenario, config, memory, args.agent.seed, &options)?;
+    let (_, records) = simulate(scenario, config.clone(), memory, args.agent.seed, &options)?;
     let steps = records
         .into_iter()
         .filter_map(|r| match r {
@@ -116,7 +105,20 @@ fn run_point(
             Record::StageEnd(_) => None,
         })
         .collect();
-    Ok(PointResult { weights: w, steps })
+    config.weights = w;
+    Ok(PointResult {
+        point: axes::label(&config, axes),
+        weights: Weights {
+            similarity: axes::round9(w.similarity),
+            novelty: axes::round9(w.novelty),
+            object: axes::round9(w.object),
+            schema: axes::round9(w.schema),
+        },
+        excitation: config.excitation.name().to_string(),
+        readings: config.readings,
+        steps,
+        config,
+    })
 }
 
 /// `reach 3 1` → `reach 3 1 (novel)`: the object found at the action's target cell, so a
@@ -163,7 +165,7 @@ fn describe(scenario: &Scenario, step: &StepRecord) -> String {
         .join(" → ")
 }
 
-fn table(scenario: &Scenario, axes: &[(String, Vec<f64>)], results: &[PointResult]) -> String {
+fn table(scenario: &Scenario, axes: &[Axis], results: &[PointResult]) -> String {
     let mut stages: Vec<String> = Vec::new();
     for r in results {
         for s in &r.steps {
@@ -173,22 +175,23 @@ fn table(scenario: &Scenario, axes: &[(String, Vec<f64>)], results: &[PointResul
         }
     }
     let mut out = String::new();
-    for (name, _) in axes {
-        out.push_str(&format!("{name:>10}  "));
+    for a in axes {
+        out.push_str(&format!("{:>10}  ", a.name()));
     }
     for s in &stages {
         out.push_str(&format!("| {s} "));
     }
     out.push('\n');
     for r in results {
-        for (name, _) in axes {
-            let v = match name.as_str() {
-                "similarity" => r.weights.similarity,
-                "novelty" => r.weights.novelty,
-                "object" => r.weights.object,
-                _ => r.weights.schema,
-            };
-            out.push_str(&format!("{:>10.2}  ", v));
+        for a in axes {
+            match a {
+                Axis::Weight { name, .. } => {
+                    out.push_str(&format!("{:>10.2}  ", axes::weight(&r.config, name)))
+                }
+                Axis::Reading { .. } => {
+                    out.push_str(&format!("{:>10}  ", axes::value(&r.config, a)))
+                }
+            }
         }
         for st in &stages {
             let chosen: Vec<String> = r
@@ -208,11 +211,15 @@ fn table(scenario: &Scenario, axes: &[(String, Vec<f64>)], results: &[PointResul
 /// first swept weight (Figures 5–7: familiar against novel).
 fn sweep_chart(
     scenario: &Scenario,
-    axes: &[(String, Vec<f64>)],
+    axes: &[Axis],
     results: &[PointResult],
     file: &std::path::Path,
 ) -> Chart {
-    let axis = axes.first().map(|a| a.0.as_str()).unwrap_or("similarity");
+    let weight_axis = axes.iter().find_map(|a| match a {
+        Axis::Weight { name, values } => Some((name.as_str(), values)),
+        Axis::Reading { .. } => None,
+    });
+    let axis = weight_axis.map(|a| a.0).unwrap_or("similarity");
     let mut series: std::collections::BTreeMap<String, Series> = Default::default();
     let mut marks = Vec::new();
     let last_stage = results
@@ -220,12 +227,7 @@ fn sweep_chart(
         .and_then(|r| r.steps.last())
         .map(|s| s.stage.clone());
     for r in results {
-        let x = match axis {
-            "similarity" => r.weights.similarity,
-            "novelty" => r.weights.novelty,
-            "object" => r.weights.object,
-            _ => r.weights.schema,
-        };
+        let x = axes::weight(&r.config, axis);
         let Some(step) = r
             .steps
             .iter()
@@ -253,8 +255,7 @@ fn sweep_chart(
         }
         marks.push((x, step.excitation));
     }
-    let step_size = axes
-        .first()
+    let step_size = weight_axis
         .and_then(|a| (a.1.len() > 1).then(|| a.1[1] - a.1[0]))
         .unwrap_or(1.0);
     Chart {

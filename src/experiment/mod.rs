@@ -1,5 +1,8 @@
 //! Runs a scenario's experiment stages: agent + body + stage control, producing trace records.
 
+/// Sweep and eval dimensions (weights and readings) and `--set`.
+pub mod axes;
+
 /// Running stages on an environment.
 pub mod run;
 /// The rules world as an environment.

@@ -26,14 +26,16 @@ impl Environment for World {
 }
 
 /// Run a scenario's stages in the simulator with a given agent configuration: what `dps run`,
-/// `dps sweep`, `dps graph` and the experiment tests all do.
+/// `dps sweep`, `dps graph` and the experiment tests all do. `seed` drives the sensor noise and
+/// the agent's random tie-breaking alike.
 pub fn simulate(
     scenario: &crate::model::Scenario,
-    config: crate::agent::config::AgentConfig,
+    mut config: crate::agent::config::AgentConfig,
     memory: Option<crate::agent::Memory>,
     seed: u64,
     options: &super::run::RunOptions,
 ) -> Result<(crate::agent::Agent, Vec<super::trace::Record>), super::run::RunError> {
+    config.seed = seed;
     let mut world = World::new(scenario, seed);
     let spec = Body::spec(&world).clone();
     let mut agent = match memory {

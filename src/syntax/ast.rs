@@ -264,6 +264,8 @@ pub struct AgentBlock {
 pub enum AgentItem {
     Weights(Vec<(Ident, (String, Span))>, Span),
     Excitation(Ident),
+    /// `model { name: value, ... }`: switches of the readings (`docs/model.md`).
+    Readings(Vec<(Ident, (String, Span))>),
     ChainLimit((String, Span)),
     MotorProgram {
         successes: (String, Span),

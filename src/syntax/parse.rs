@@ -552,9 +552,9 @@ fn construct_help(rule: &str) -> Option<&'static str> {
         | "sum" | "product" | "unary" | "postfix" | "call" | "tuple" => {
             "an expression is made of names, numbers, `o.property`, `(x, y)`, `f(…)`, operators and `not`"
         }
-        "agent_block" | "weights" | "weight" | "excitation" | "chain_limit" | "motor_program"
-        | "tolerance" | "bootstrap" | "generator" | "pattern" => {
-            "the agent block holds `weights { … }`, `excitation paper`, `chain limit 5`, `motor program after 4 successes at 80%`, `tolerance 10%` and `bootstrap …` lines"
+        "agent_block" | "weights" | "weight" | "excitation" | "readings" | "reading"
+        | "chain_limit" | "motor_program" | "tolerance" | "bootstrap" | "generator" | "pattern" => {
+            "the agent block holds `weights { … }`, `excitation paper`, `model { keys: pair }`, `chain limit 5`, `motor program after 4 successes at 80%`, `tolerance 10%` and `bootstrap …` lines"
         }
         "kw_each" | "kw_most" | "kw_stage" | "experiment_block" | "stage" | "run_for" | "until"
         | "at_most" | "after_each" | "add_op_stage" | "remove_op" | "reset_op" => {
@@ -1182,6 +1182,19 @@ fn agent_item(cx: &Cx, p: P) -> Option<AgentItem> {
             span,
         ),
         Rule::excitation => AgentItem::Excitation(p.into_inner().next().map(|x| cx.ident(x))?),
+        Rule::readings => AgentItem::Readings(
+            p.into_inner()
+                .map(|r| {
+                    let mut it = r.into_inner();
+                    let n = it
+                        .next()
+                        .map(|x| cx.ident(x))
+                        .unwrap_or_else(|| empty_ident(span));
+                    let v = it.next().map(|x| cx.text(x)).unwrap_or_default();
+                    (n, v)
+                })
+                .collect(),
+        ),
         Rule::chain_limit => AgentItem::ChainLimit(p.into_inner().next().map(|x| cx.text(x))?),
         Rule::motor_program => {
             let nums: Vec<_> = p

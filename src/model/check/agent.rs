@@ -4,6 +4,8 @@ use super::*;
 
 impl Checker<'_> {
     pub(super) fn agent(&mut self, a: &ast::AgentBlock, world: &WorldModel, out: &mut AgentConfig) {
+        // The preset first, then the switches that refine it, wherever they are written.
+        let mut switches: Vec<&(ast::Ident, (String, Span))> = Vec::new();
         for it in &a.items {
             match it {
                 ast::AgentItem::Weights(ws, span) => {
@@ -81,7 +83,7 @@ impl Checker<'_> {
                     let _ = span;
                 }
                 ast::AgentItem::Excitation(id) => match ExcitationModel::from_name(&id.name) {
-                    Some(m) => out.excitation = m,
+                    Some(m) => out.set_excitation(m),
                     None => {
                         let p = Problem::at(
                             "dps::check::unknown_excitation",
@@ -90,10 +92,12 @@ impl Checker<'_> {
                             "not a model",
                         );
                         let p = did_you_mean(p, &id.name, ExcitationModel::NAMES.iter().copied());
-                        self.problems
-                            .push(p.help_or("the models are `paper` and `authors`"));
+                        self.problems.push(p.help_or(
+                            "the presets are `paper`, `authors` and `play` (the default)",
+                        ));
                     }
                 },
+                ast::AgentItem::Readings(items) => switches.extend(items),
                 ast::AgentItem::ChainLimit(v) => match v.0.parse::<usize>() {
                     Ok(n) if (1..=100).contains(&n) => out.chain_limit = n,
                     _ => self.problems.push(
@@ -159,6 +163,41 @@ impl Checker<'_> {
                     }
                 }
                 ast::AgentItem::Bootstrap(b) => self.bootstrap(b, world, out),
+            }
+        }
+        let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
+        for (name, (value, vspan)) in switches {
+            if seen.insert(name.name.as_str(), name.span).is_some() {
+                self.problems.push(
+                    Problem::at(
+                        "dps::check::duplicate",
+                        format!("reading `{}` is given twice", name.name),
+                        name.span,
+                        "given again",
+                    )
+                    .help("give each reading once"),
+                );
+                continue;
+            }
+            if let Err(e) = out.readings.set(&name.name, value) {
+                let unknown_name = Readings::values(&name.name).is_none();
+                let (code, span, label) = if unknown_name {
+                    ("dps::check::unknown_reading", name.span, "not a reading")
+                } else {
+                    (
+                        "dps::check::reading_value",
+                        *vspan,
+                        "not a value of this reading",
+                    )
+                };
+                let p = Problem::at(code, e.message.clone(), span, label);
+                let word = if unknown_name { &name.name } else { value };
+                let p = did_you_mean(p, word, e.expected.iter().copied());
+                self.problems.push(p.help_or(if unknown_name {
+                    "the readings are listed in docs/model.md (`dps run --set NAME=VALUE` sets one too)"
+                } else {
+                    "docs/model.md says what each value means"
+                }));
             }
         }
     }

@@ -11,7 +11,7 @@ mod hardware;
 
 use std::collections::BTreeMap;
 
-use crate::agent::config::{AgentConfig, BootstrapSchema, ExcitationModel};
+use crate::agent::config::{AgentConfig, BootstrapSchema, ExcitationModel, Readings};
 use crate::body::{self, ActionCall, ActionSpec, Observation, ParamKind, ParamSpec};
 use crate::syntax::{FileId, Problem, Sources, Span, ast};
 

@@ -1,0 +1,112 @@
+//! When one schema *enables* another (`links: enable`, docs/model.md "Chains").
+//!
+//! Section 2.2 links schemas whose postconditions match the next one's preconditions. Read
+//! literally, that links every reach to every other reach (the world after any reach satisfies
+//! the next reach's conditions), and such chains do nothing a single schema does not. The
+//! `enable` reading also asks that the first schema bring about a property value the second
+//! requires: reach the cube → grasp (the hand is now where the grasp needs it), grasp → carry
+//! (the grip), not reach → reach.
+
+use super::schema::{Matcher, Pattern, Schema, Term};
+
+/// Whether `s` brings about some property value that `t`'s preconditions require: a value of
+/// `s`'s postconditions that its preconditions did not have, required by `t`.
+pub(crate) fn enables(m: &Matcher, s: &Schema, t: &Schema) -> bool {
+    t.pre.iter().any(|q| {
+        q.props.iter().any(|(k, want)| {
+            let Term::Val(want) = want else { return false };
+            s.post.iter().any(|p| {
+                same_kind(p, q)
+                    && matches!(p.props.get(k), Some(Term::Val(v)) if m.same(&p.sensor, k, v, want))
+                    && !held_before(m, s, p, k, want)
+            })
+        })
+    })
+}
+
+fn same_kind(a: &Pattern, b: &Pattern) -> bool {
+    a.sensor == b.sensor && a.body == b.body
+}
+
+/// Whether `s`'s preconditions already had `k = v` on a pattern of the same sensor.
+fn held_before(m: &Matcher, s: &Schema, p: &Pattern, k: &str, v: &crate::body::Value) -> bool {
+    s.pre.iter().any(|q| {
+        same_kind(p, q)
+            && matches!(q.props.get(k), Some(Term::Val(w)) if m.same(&q.sensor, k, w, v))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::schema::{ActionTemplate, SchemaId};
+    use crate::body::{Observation, Value};
+
+    fn obs(sensor: &str, body: bool, props: &[(&str, i64)]) -> Pattern {
+        Pattern::of(&Observation {
+            sensor: sensor.into(),
+            body,
+            props: props
+                .iter()
+                .map(|(k, v)| (k.to_string(), Value::Int(*v)))
+                .collect(),
+        })
+    }
+
+    fn schema(action: &str, pre: Vec<Pattern>, post: Vec<Pattern>) -> Schema {
+        Schema {
+            id: SchemaId(0),
+            action: ActionTemplate {
+                name: action.into(),
+                args: vec![],
+            },
+            pre,
+            post,
+            activations: 0,
+            successes: 0,
+            last_run: 0,
+            generalised: false,
+            bootstrap: false,
+            sources: vec![],
+            focus: vec![],
+        }
+    }
+
+    #[test]
+    fn a_reach_enables_a_grasp_there_but_not_another_reach() {
+        let m = Matcher::default();
+        let cube = obs("visual", false, &[("x", 1), ("y", 3)]);
+        let ball = obs("visual", false, &[("x", 0), ("y", 4)]);
+        // reach 0 4: the hand ends at (0, 4), grip unchanged.
+        let reach_ball = schema(
+            "reach",
+            vec![ball.clone(), obs("hand", true, &[("grip", 0)])],
+            vec![
+                ball.clone(),
+                obs("hand", true, &[("x", 0), ("y", 4), ("grip", 0)]),
+            ],
+        );
+        // reach 1 3 needs the cube and an open hand: nothing reach 0 4 brought about.
+        let reach_cube = schema(
+            "reach",
+            vec![cube.clone(), obs("hand", true, &[("grip", 0)])],
+            vec![
+                cube.clone(),
+                obs("hand", true, &[("x", 1), ("y", 3), ("grip", 0)]),
+            ],
+        );
+        // grasp at (0, 4) needs the hand there: reach 0 4 brought that about.
+        let grasp_ball = schema(
+            "grasp",
+            vec![
+                ball.clone(),
+                obs("hand", true, &[("x", 0), ("y", 4), ("grip", 0)]),
+            ],
+            vec![ball, obs("hand", true, &[("x", 0), ("y", 4), ("grip", 1)])],
+        );
+        assert!(!enables(&m, &reach_ball, &reach_cube));
+        assert!(enables(&m, &reach_ball, &grasp_ball));
+        // The grasp changes the grip, which reach 1 3 requires to be 0: no.
+        assert!(!enables(&m, &grasp_ball, &reach_cube));
+    }
+}
