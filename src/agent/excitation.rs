@@ -386,6 +386,10 @@ pub fn score_chain(
                     ..Scores::default()
                 };
             }
+            // On the schemas' scale a chain is only as reliable as its least reliable member:
+            // a member that failed elsewhere fades every chain it is part of.
+            let weakest = members.iter().map(|m| m.success_rate()).fold(1.0, f64::min);
+            let ex = ex * weakest;
             let (obj, similarity, novelty, habituation) = object.unwrap_or_default();
             Scores {
                 excitation: ctx.weights.object * obj + ctx.weights.schema * ex,
@@ -613,6 +617,7 @@ mod tests {
             bootstrap: false,
             sources: vec![],
             focus: vec![],
+            effects: vec![],
         };
         let a = obs("visual", &[("x", Value::Int(1))]);
         let b = obs("touch", &[("holding", Value::Bool(false))]);
@@ -696,6 +701,7 @@ mod tests {
             bootstrap: false,
             sources: vec![],
             focus: vec![],
+            effects: vec![],
         };
         let mem = Memory::default();
         let m = Matcher::default();

@@ -218,6 +218,7 @@ fn build(mem: &Memory, members: &[SchemaId]) -> Option<Schema> {
         bootstrap: false,
         sources: members.to_vec(),
         focus: focus_first,
+        effects: Vec::new(),
     })
 }
 

@@ -7,39 +7,32 @@
 //! requires: reach the cube → grasp (the hand is now where the grasp needs it), grasp → carry
 //! (the grip), not reach → reach.
 
-use super::schema::{Matcher, Pattern, Schema, Term};
+use super::schema::{Matcher, Schema, Term};
 
-/// Whether `s` brings about some property value that `t`'s preconditions require: a value of
-/// `s`'s postconditions that its preconditions did not have, required by `t`.
+/// Whether `s` brings about some property value that `t`'s preconditions require: a value among
+/// `s`'s effects (for a bootstrap schema, its predictions) that a pattern of `pre(t)` asks for.
 pub(crate) fn enables(m: &Matcher, s: &Schema, t: &Schema) -> bool {
+    let effects = if s.effects.is_empty() && s.pre.is_empty() {
+        &s.post
+    } else {
+        &s.effects
+    };
     t.pre.iter().any(|q| {
         q.props.iter().any(|(k, want)| {
             let Term::Val(want) = want else { return false };
-            s.post.iter().any(|p| {
-                same_kind(p, q)
+            effects.iter().any(|p| {
+                p.sensor == q.sensor
+                    && p.body == q.body
                     && matches!(p.props.get(k), Some(Term::Val(v)) if m.same(&p.sensor, k, v, want))
-                    && !held_before(m, s, p, k, want)
             })
         })
-    })
-}
-
-fn same_kind(a: &Pattern, b: &Pattern) -> bool {
-    a.sensor == b.sensor && a.body == b.body
-}
-
-/// Whether `s`'s preconditions already had `k = v` on a pattern of the same sensor.
-fn held_before(m: &Matcher, s: &Schema, p: &Pattern, k: &str, v: &crate::body::Value) -> bool {
-    s.pre.iter().any(|q| {
-        same_kind(p, q)
-            && matches!(q.props.get(k), Some(Term::Val(w)) if m.same(&q.sensor, k, w, v))
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::schema::{ActionTemplate, SchemaId};
+    use crate::agent::schema::{ActionTemplate, Pattern, SchemaId};
     use crate::body::{Observation, Value};
 
     fn obs(sensor: &str, body: bool, props: &[(&str, i64)]) -> Pattern {
@@ -53,7 +46,12 @@ mod tests {
         })
     }
 
-    fn schema(action: &str, pre: Vec<Pattern>, post: Vec<Pattern>) -> Schema {
+    fn schema(
+        action: &str,
+        pre: Vec<Pattern>,
+        post: Vec<Pattern>,
+        effects: Vec<Pattern>,
+    ) -> Schema {
         Schema {
             id: SchemaId(0),
             action: ActionTemplate {
@@ -69,6 +67,7 @@ mod tests {
             bootstrap: false,
             sources: vec![],
             focus: vec![],
+            effects,
         }
     }
 
@@ -103,6 +102,7 @@ mod tests {
                 obs("hand", true, &[("x", 0), ("y", 4), ("grip", 0)]),
             ],
             vec![ball, obs("hand", true, &[("x", 0), ("y", 4), ("grip", 1)])],
+            vec![obs("hand", true, &[("grip", 1)])],
         );
         assert!(!enables(&m, &reach_ball, &reach_cube));
         assert!(enables(&m, &reach_ball, &grasp_ball));

@@ -185,6 +185,7 @@ impl Agent {
                     bootstrap: true,
                     sources: Vec::new(),
                     focus: Vec::new(),
+                    effects: Vec::new(),
                 };
                 if agent.memory.find(&s).is_none() {
                     agent.memory.add(s);
@@ -764,7 +765,7 @@ impl Agent {
                 id: SchemaId(0),
                 action: ActionTemplate::of(call),
                 pre: self.preconditions(call, before),
-                post: self.postconditions(call, before, after),
+                post: after.iter().map(Pattern::of).collect(),
                 activations: 0,
                 successes: 0,
                 last_run: 0,
@@ -772,6 +773,7 @@ impl Agent {
                 bootstrap: false,
                 sources: Vec::new(),
                 focus,
+                effects: effects(before, after),
             };
             if self.memory.find(&new).is_none() {
                 featured.extend(
@@ -831,11 +833,11 @@ impl Agent {
             .filter(|p| !p.props.is_empty())
             .collect()
     }
-}
 
-impl Agent {
-    /// `conditions: focus`: the observations of a state a learned schema keeps (the body and
-    /// the objects the action is aimed at); `None` keeps the whole state.
+    /// `conditions: focus`: the observations of a state a learned schema's preconditions keep
+    /// (the body and the objects the action is aimed at); `None` keeps the whole state. The
+    /// postconditions always keep the whole state after: they are what the next schema of a
+    /// chain is checked against.
     fn kept<'a>(&self, call: &ActionCall, ws: &'a [Observation]) -> Option<Vec<&'a Observation>> {
         if self.config.readings.conditions == Conditions::World {
             return None;
@@ -847,24 +849,34 @@ impl Agent {
                 .collect(),
         )
     }
+}
 
-    /// What a learned schema predicts: the world after (`conditions: world`), or the body, the
-    /// objects the action is aimed at and whatever appeared (`conditions: focus`).
-    fn postconditions(
-        &self,
-        call: &ActionCall,
-        before: &[Observation],
-        after: &[Observation],
-    ) -> Vec<Pattern> {
-        match self.kept(call, after) {
-            None => after.iter().map(Pattern::of).collect(),
-            Some(kept) => after
+/// What an action brought about: for each observation that appeared, the properties whose
+/// values are new (against the vanished observation of the same sensor that shares the most
+/// values with it: the same thing before); all of them when nothing of that sensor vanished.
+fn effects(before: &[Observation], after: &[Observation]) -> Vec<Pattern> {
+    let vanished: Vec<&Observation> = before.iter().filter(|o| !after.contains(o)).collect();
+    after
+        .iter()
+        .filter(|o| !before.contains(o))
+        .filter_map(|a| {
+            let shared = |v: &Observation| {
+                a.props
+                    .iter()
+                    .filter(|(k, x)| v.props.get(*k) == Some(*x))
+                    .count()
+            };
+            let was = vanished
                 .iter()
-                .filter(|o| kept.contains(o) || !before.contains(o))
-                .map(Pattern::of)
-                .collect(),
-        }
-    }
+                .filter(|v| v.sensor == a.sensor && v.body == a.body)
+                .max_by_key(|v| shared(v));
+            let mut p = Pattern::of(a);
+            if let Some(was) = was {
+                p.props.retain(|k, _| was.props.get(k) != a.props.get(k));
+            }
+            (!p.props.is_empty()).then_some(p)
+        })
+        .collect()
 }
 
 /// The seed of one step's random tie-break: the run's seed and the step, so a resumed run

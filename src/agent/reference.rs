@@ -360,6 +360,7 @@ mod tests {
                 bootstrap: false,
                 sources: vec![],
                 focus: r.post.iter().filter(|o| !o.body).map(Pattern::of).collect(),
+                effects: Vec::new(),
             };
             if agent.memory.find(&s).is_some() {
                 continue;

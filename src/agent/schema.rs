@@ -196,6 +196,11 @@ pub struct Schema {
     /// action changed. Novelty and habituation (eqs. 2–5) count these, not bystanders.
     #[serde(default)]
     pub focus: Vec<Pattern>,
+    /// What the action brought about: the property values that were new afterwards, one
+    /// pattern per changed observation (`links: enable`). Empty for bootstrap schemas, whose
+    /// predictions are their effects.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub effects: Vec<Pattern>,
 }
 
 impl Schema {
