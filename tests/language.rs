@@ -22,9 +22,10 @@ fn files(dir: &str) -> Vec<PathBuf> {
 fn every_scenario_and_stdlib_file_checks_clean() {
     let all: Vec<PathBuf> = files("scenarios")
         .into_iter()
+        .chain(files("scenarios/suite"))
         .chain(files("stdlib"))
         .collect();
-    assert!(all.len() >= 14, "{all:?}");
+    assert!(all.len() >= 24, "{all:?}");
     for f in all {
         if let Err(d) = load(&f) {
             panic!("{} does not check:\n{d}", f.display());
@@ -35,6 +36,32 @@ fn every_scenario_and_stdlib_file_checks_clean() {
         assert!(
             load_str("t.dps", &format!("use std::{name}")).is_ok(),
             "std::{name}"
+        );
+    }
+}
+
+/// The world suite (`dps eval scenarios/suite`): at least ten worlds, each saying what it tests,
+/// its goal and its fewest actions, with a `play` stage, a reset and an `exploit` stage.
+#[test]
+fn the_suite_worlds_say_what_they_test_and_play_then_exploit() {
+    let suite = files("scenarios/suite");
+    assert!(suite.len() >= 10, "{suite:?}");
+    for f in suite {
+        let text = std::fs::read_to_string(&f).unwrap_or_default();
+        for part in ["// Suite:", "// Tests:", "// Goal:", "// Fewest actions:"] {
+            assert!(text.contains(part), "{} has no `{part}`", f.display());
+        }
+        let s = load(&f).unwrap_or_else(|d| panic!("{}: {d}", f.display()));
+        let names: Vec<&str> = s.stages.iter().map(|st| st.name.as_str()).collect();
+        assert_eq!(names, ["play", "exploit"], "{}", f.display());
+        for st in &s.stages {
+            assert!(st.until.is_some() && st.limit.is_some(), "{}", f.display());
+        }
+        assert_eq!(
+            s.stages[1].on_start.first(),
+            Some(&StageOp::ResetWorld),
+            "{}: the exploit stage starts from a reset world",
+            f.display()
         );
     }
 }
