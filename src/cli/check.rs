@@ -5,9 +5,10 @@ use std::path::PathBuf;
 use super::{CmdResult, Failure};
 
 /// The files to check: each file as given, and the `.dps` files of each folder (sorted).
-fn expand(args: &super::CheckArgs) -> Vec<PathBuf> {
+/// Shared by `dps check` and `dps eval`.
+pub(crate) fn expand(files: &[PathBuf]) -> Vec<PathBuf> {
     let mut out = Vec::new();
-    for f in &args.files {
+    for f in files {
         if f.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(f)
                 .into_iter()
@@ -31,7 +32,7 @@ fn expand(args: &super::CheckArgs) -> Vec<PathBuf> {
 /// Check each file; all problems of all files are reported together.
 pub fn run(args: &super::CheckArgs, format: super::ErrorFormat) -> CmdResult {
     let mut reports: Vec<miette::Report> = Vec::new();
-    for file in expand(args) {
+    for file in expand(&args.files) {
         match crate::model::load(&file) {
             Ok(_) => {
                 if format != super::ErrorFormat::Json {

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 pub mod check;
+pub mod eval;
 pub mod graph;
 pub mod prepare;
 pub mod run;
@@ -49,6 +50,8 @@ pub enum Command {
     Graph(GraphArgs),
     /// Serve a scenario's simulated world as a YARP robot.
     Serve(ServeArgs),
+    /// Run worlds over many seeds: how often play reaches each goal, and exploit again.
+    Eval(EvalArgs),
 }
 
 #[derive(Debug, Args)]
@@ -136,6 +139,37 @@ pub struct SweepArgs {
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub agent: AgentArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The worlds: `.dps` files, or folders (every `.dps` file in them, sorted).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// The seeds to run each world with: `A..B` (both included) or one `N`.
+    #[arg(long, value_name = "A..B", default_value = "1..20", value_parser = eval::parse_seeds)]
+    pub seeds: eval::SeedRange,
+    /// Override weights in every world, e.g. `similarity=0.6,object=0.5`.
+    #[arg(long, value_name = "NAME=VALUE,...")]
+    pub weights: Option<String>,
+    /// Excitation model in every world: `paper` or `authors`.
+    #[arg(long, value_name = "NAME")]
+    pub excitation: Option<String>,
+    /// Set a named reading of the paper in every world (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// An axis to evaluate across, e.g. `similarity=0.5:0.9:0.1`; repeat for a grid.
+    #[arg(long, value_name = "AXIS")]
+    pub vary: Vec<String>,
+    /// JSON lines (one per world, one per run, and a total) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Draw each world's play and exploit rates as an SVG bar chart.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// How many runs at once (default: one per core).
+    #[arg(long, short, value_name = "N")]
+    pub jobs: Option<usize>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -234,6 +268,7 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Sweep(a) => sweep::run(&a),
         Command::Graph(a) => graph::run(&a),
         Command::Serve(a) => serve::run(&a),
+        Command::Eval(a) => eval::run(&a),
     }
 }
 

@@ -1,5 +1,7 @@
 //! Runs a scenario's experiment stages: agent + body + stage control, producing trace records.
 
+/// Evaluating an agent on a suite of worlds over many seeds.
+pub mod eval;
 /// Running stages on an environment.
 pub mod run;
 /// The rules world as an environment.

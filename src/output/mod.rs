@@ -2,5 +2,7 @@
 
 /// Schema graphs as DOT and JSON.
 pub mod dot;
+/// Per-world play and exploit rates of `dps eval` (SVG bar chart).
+pub mod eval_plot;
 /// Excitation plots (SVG).
 pub mod plot;
