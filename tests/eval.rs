@@ -52,7 +52,11 @@ fn the_suite_gives_one_consistent_world_line_per_file() {
     let all = lines(&out);
     let worlds = of_type(&all, "world");
     let files: Vec<&str> = worlds.iter().filter_map(|w| w["file"].as_str()).collect();
-    assert_eq!(files, suite_files(), "one world line per suite file, in order");
+    assert_eq!(
+        files,
+        suite_files(),
+        "one world line per suite file, in order"
+    );
     for w in &worlds {
         for key in [
             "file",
@@ -148,10 +152,18 @@ fn files_and_folders_can_be_mixed_and_the_table_names_each_world() {
         "1",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("experiment-1b.dps") && out.contains("two-holes.dps"), "{out}");
+    assert!(
+        out.contains("experiment-1b.dps") && out.contains("two-holes.dps"),
+        "{out}"
+    );
     assert!(out.contains("total: 2 worlds, 2 runs"), "{out}");
-    // Experiment 1B has neither `play` nor `exploit`: said, not hidden.
-    assert!(out.contains("no stage `play`"), "{out}");
+    // Experiment 1B's `play` stage has no goal and it has no `exploit` stage: said, not hidden.
+    assert!(
+        out.contains(
+            "note: experiment-1b.dps: stage `play` has no `until` goal; no stage `exploit`"
+        ),
+        "{out}"
+    );
 }
 
 #[test]
@@ -188,14 +200,17 @@ fn the_plot_is_an_svg_naming_each_world() {
     ]);
     assert_eq!(code, 0, "{err}");
     let svg = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(svg.starts_with("<svg") && svg.contains("two-holes.dps"), "{svg}");
+    assert!(
+        svg.starts_with("<svg") && svg.contains("two-holes.dps"),
+        "{svg}"
+    );
     let _ = std::fs::remove_file(path);
 }
 
 #[test]
 fn bad_options_are_usage_errors() {
-    for seeds in ["3..1", "x", "1..", "-2"] {
-        let (code, _, err) = dps(&["eval", "scenarios/suite", "--seeds", seeds]);
+    for seeds in ["3..1", "x", "1..", "-2", "1..2..3"] {
+        let (code, _, err) = dps(&["eval", "scenarios/suite", &format!("--seeds={seeds}")]);
         assert_eq!(code, 2, "--seeds {seeds}: {err}");
         assert!(err.contains("--seeds"), "{err}");
     }

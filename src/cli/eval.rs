@@ -264,6 +264,11 @@ fn rate(a: usize, b: usize) -> String {
     }
 }
 
+/// A count, or `-` where the world has no goal to count against.
+fn measured(goal: bool, text: String) -> String {
+    if goal { text } else { "-".into() }
+}
+
 /// The terminal table: one row per world (and vary point), then the suite's rates.
 fn table(worlds: &[WorldSummary], total: &TotalSummary) -> String {
     let name = |w: &WorldSummary| {
@@ -304,11 +309,14 @@ fn table(worlds: &[WorldSummary], total: &TotalSummary) -> String {
             "{:<width$}  {:>4}  {:>12}  {:>9}  {:>12}  {:>9}  {:>14}  {:>6}  {:>7}  {:>7.1}  {:>6.1}  {:>5.1}  {:>6.1}\n",
             name(w),
             w.runs,
-            rate(w.play_reached, w.runs),
+            measured(w.play_goal, rate(w.play_reached, w.runs)),
             spread(&w.play_executions),
-            rate(w.exploit_reached, w.runs),
+            measured(w.exploit_goal, rate(w.exploit_reached, w.runs)),
             spread(&w.exploit_actions),
-            rate(w.exploit_within_fewest_plus_2, w.play_reached),
+            measured(
+                w.play_goal && w.exploit_goal,
+                rate(w.exploit_within_fewest_plus_2, w.play_reached)
+            ),
             w.fewest_actions.map_or("?".into(), |f| f.to_string()),
             w.first_exploit_chain,
             w.schemas,
@@ -321,7 +329,7 @@ fn table(worlds: &[WorldSummary], total: &TotalSummary) -> String {
         "total: {} worlds, {} runs; play reached the goal in {}; exploit reached it again within fewest + {EXPLOIT_SLACK} actions in {} of those; {:.1} s\n",
         total.worlds,
         total.runs,
-        rate(total.play_reached, total.runs),
+        rate(total.play_reached, total.goal_runs),
         rate(total.exploit_within_fewest_plus_2, total.play_reached),
         total.seconds
     ));

@@ -113,6 +113,10 @@ pub struct WorldSummary {
     pub file: String,
     pub vary: String,
     pub runs: usize,
+    /// The world has a `play` stage with a goal (else `play_reached` is 0 and means nothing).
+    pub play_goal: bool,
+    /// The world has an `exploit` stage with a goal.
+    pub exploit_goal: bool,
     /// Runs whose `play` stage reached the goal.
     pub play_reached: usize,
     /// Executions to the goal in play, over the runs that reached it.
@@ -146,8 +150,10 @@ pub struct WorldSummary {
 pub struct TotalSummary {
     pub worlds: usize,
     pub runs: usize,
+    /// Runs of worlds whose `play` stage has a goal: what the play rate is counted over.
+    pub goal_runs: usize,
     pub play_reached: usize,
-    /// play_reached / runs.
+    /// play_reached / goal_runs.
     pub play_rate: Option<f64>,
     pub exploit_within_fewest_plus_2: usize,
     /// exploit_within_fewest_plus_2 / play_reached.
@@ -169,10 +175,6 @@ pub struct Evaluation {
 /// called once after each run (from any thread), for a progress bar.
 pub fn evaluate(worlds: &[EvalWorld], seeds: &[u64], progress: &(dyn Fn() + Sync)) -> Evaluation {
     let started = Instant::now();
-    let fewest: Vec<Option<u32>> = worlds
-        .par_iter()
-        .map(|w| fewest_actions(&w.scenario, SEARCH_DEPTH, SEARCH_STATES))
-        .collect();
     let jobs: Vec<(usize, usize, u64)> = worlds
         .iter()
         .enumerate()
@@ -180,15 +182,29 @@ pub fn evaluate(worlds: &[EvalWorld], seeds: &[u64], progress: &(dyn Fn() + Sync
             (0..w.variants.len()).flat_map(move |vi| seeds.iter().map(move |&s| (wi, vi, s)))
         })
         .collect();
-    let runs: Vec<RunSummary> = jobs
-        .par_iter()
-        .map(|&(wi, vi, seed)| {
-            let w = &worlds[wi];
-            let r = run_one(w, &w.variants[vi], seed, fewest[wi]);
-            progress();
-            r
-        })
-        .collect();
+    // The searches for the fewest actions run alongside the runs (they are needed only to
+    // judge the runs afterwards), so a slow search does not hold the runs back.
+    let (fewest, mut runs): (Vec<Option<u32>>, Vec<RunSummary>) = rayon::join(
+        || {
+            worlds
+                .par_iter()
+                .map(|w| fewest_actions(&w.scenario, SEARCH_DEPTH, SEARCH_STATES))
+                .collect()
+        },
+        || {
+            jobs.par_iter()
+                .map(|&(wi, vi, seed)| {
+                    let w = &worlds[wi];
+                    let r = run_one(w, &w.variants[vi], seed, None);
+                    progress();
+                    r
+                })
+                .collect()
+        },
+    );
+    for (r, &(wi, _, _)) in runs.iter_mut().zip(&jobs) {
+        r.exploit_within_fewest_plus_2 = within(r, fewest[wi]);
+    }
     let mut summaries = Vec::new();
     let mut i = 0;
     for (wi, w) in worlds.iter().enumerate() {
@@ -210,6 +226,11 @@ fn stage<'a>(scenario: &'a Scenario, name: &str) -> Option<&'a Stage> {
     scenario.stages.iter().find(|s| s.name == name)
 }
 
+/// The scenario has a stage of this name that ends on a goal (`until`).
+pub fn has_goal(scenario: &Scenario, name: &str) -> bool {
+    stage(scenario, name).is_some_and(|s| s.until.is_some())
+}
+
 /// One run in the simulator, as `dps run --seed SEED` would do it.
 pub fn run_one(world: &EvalWorld, variant: &Variant, seed: u64, fewest: Option<u32>) -> RunSummary {
     let started = Instant::now();
@@ -229,6 +250,14 @@ pub fn run_one(world: &EvalWorld, variant: &Variant, seed: u64, fewest: Option<u
         Err(e) => (None, Vec::new(), Some(error_text(&e))),
     };
     let mut summary = summarise_records(&records, fewest);
+    // A stage without a goal cannot reach it: not measured, rather than "not reached".
+    if !has_goal(&world.scenario, PLAY) {
+        summary.play_reached = None;
+    }
+    if !has_goal(&world.scenario, EXPLOIT) {
+        summary.exploit_reached = None;
+    }
+    summary.exploit_within_fewest_plus_2 = within(&summary, fewest);
     summary.file = world.file.clone();
     summary.vary = variant.label.clone();
     summary.seed = seed;
@@ -281,11 +310,7 @@ pub fn summarise_records(records: &[Record], fewest: Option<u32>) -> RunSummary 
             .map(|s| u32::try_from(s.actions.len()).unwrap_or(u32::MAX))
             .sum::<u32>()
     });
-    let exploit_within = match (play_reached, exploit_reached, exploit_actions, fewest) {
-        (Some(p), Some(e), Some(a), Some(f)) => Some(p && e && a <= f + EXPLOIT_SLACK),
-        _ => None,
-    };
-    RunSummary {
+    let mut summary = RunSummary {
         file: String::new(),
         vary: String::new(),
         seed: 0,
@@ -294,7 +319,7 @@ pub fn summarise_records(records: &[Record], fewest: Option<u32>) -> RunSummary 
         exploit_reached,
         exploit_executions: exploit.map(|e| e.steps),
         exploit_actions,
-        exploit_within_fewest_plus_2: exploit_within,
+        exploit_within_fewest_plus_2: None,
         first_exploit_chain: exploit.and_then(|_| exploit_steps.first().map(|s| s.kind == "chain")),
         schemas: 0,
         learned: 0,
@@ -302,6 +327,22 @@ pub fn summarise_records(records: &[Record], fewest: Option<u32>) -> RunSummary 
         motor_programs: 0,
         seconds: 0.0,
         error: None,
+    };
+    summary.exploit_within_fewest_plus_2 = within(&summary, fewest);
+    summary
+}
+
+/// Play reached the goal and exploit reached it again in at most fewest + 2 actions; `None`
+/// when the fewest actions or a stage are missing.
+fn within(run: &RunSummary, fewest: Option<u32>) -> Option<bool> {
+    match (
+        run.play_reached,
+        run.exploit_reached,
+        run.exploit_actions,
+        fewest,
+    ) {
+        (Some(p), Some(e), Some(a), Some(f)) => Some(p && e && a <= f + EXPLOIT_SLACK),
+        _ => None,
     }
 }
 
@@ -342,6 +383,8 @@ fn summarise(
         file: world.file.clone(),
         vary: variant.label.clone(),
         runs: runs.len(),
+        play_goal: has_goal(&world.scenario, PLAY),
+        exploit_goal: has_goal(&world.scenario, EXPLOIT),
         play_reached: count(&|r| r.play_reached == Some(true)),
         play_executions: Spread::of(&values(&|r| {
             r.play_executions.filter(|_| r.play_reached == Some(true))
@@ -369,6 +412,7 @@ fn summarise(
 
 fn total(worlds: &[WorldSummary], seconds: f64) -> TotalSummary {
     let runs: usize = worlds.iter().map(|w| w.runs).sum();
+    let goal_runs: usize = worlds.iter().filter(|w| w.play_goal).map(|w| w.runs).sum();
     let play: usize = worlds.iter().map(|w| w.play_reached).sum();
     let within: usize = worlds.iter().map(|w| w.exploit_within_fewest_plus_2).sum();
     let rate = |a: usize, b: usize| (b > 0).then(|| a as f64 / b as f64);
@@ -377,8 +421,9 @@ fn total(worlds: &[WorldSummary], seconds: f64) -> TotalSummary {
     TotalSummary {
         worlds: files.len(),
         runs,
+        goal_runs,
         play_reached: play,
-        play_rate: rate(play, runs),
+        play_rate: rate(play, goal_runs),
         exploit_within_fewest_plus_2: within,
         exploit_rate: rate(within, play),
         seconds,
@@ -477,6 +522,31 @@ fn search(
 mod tests {
     use super::*;
     use crate::experiment::trace::{StageEnd, StepRecord};
+
+    #[test]
+    fn a_stage_without_a_goal_is_not_measured() {
+        let s = crate::model::load(std::path::Path::new("scenarios/experiment-1b.dps"))
+            .unwrap_or_else(|d| panic!("{d}"));
+        let world = EvalWorld {
+            file: "1b".into(),
+            variants: vec![Variant {
+                label: String::new(),
+                config: s.agent.clone(),
+            }],
+            scenario: s,
+        };
+        let e = evaluate(&[world], &[1, 2], &|| {});
+        let seeds: Vec<u64> = e.runs.iter().map(|r| r.seed).collect();
+        assert_eq!(seeds, [1, 2]);
+        assert_eq!(e.runs[0].play_reached, None);
+        assert_eq!(e.runs[0].play_executions, Some(10));
+        assert_eq!(e.runs[0].exploit_reached, None);
+        let w = &e.worlds[0];
+        assert!(!w.play_goal && !w.exploit_goal);
+        assert_eq!((w.runs, w.play_reached, w.fewest_actions), (2, 0, None));
+        assert_eq!(e.total.goal_runs, 0);
+        assert_eq!(e.total.play_rate, None);
+    }
 
     #[test]
     fn median_of_odd_and_even_counts() {

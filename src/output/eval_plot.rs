@@ -146,6 +146,8 @@ mod tests {
             file: file.into(),
             vary: String::new(),
             runs,
+            play_goal: true,
+            exploit_goal: true,
             play_reached: play,
             play_executions: none,
             exploit_reached: within,
