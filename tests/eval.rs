@@ -188,6 +188,31 @@ fn vary_gives_one_world_line_per_point() {
 }
 
 #[test]
+fn readings_can_be_set_and_varied() {
+    let (code, out, err) = dps(&[
+        "eval",
+        "scenarios/suite/two-holes.dps",
+        "--seeds",
+        "1",
+        "--set",
+        "ties=random",
+        "--vary",
+        "ties=age,random",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let all = lines(&out);
+    let varies: Vec<&str> = of_type(&all, "world")
+        .iter()
+        .filter_map(|w| w["vary"].as_str())
+        .collect();
+    assert_eq!(varies, ["ties=age", "ties=random"]);
+    let (code, _, err) = dps(&["eval", "scenarios/suite", "--set", "tie=random"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--set"), "{err}");
+}
+
+#[test]
 fn the_plot_is_an_svg_naming_each_world() {
     let path = std::env::temp_dir().join(format!("dps-eval-{}.svg", std::process::id()));
     let (code, _, err) = dps(&[

@@ -9,6 +9,7 @@ use serde::Serialize;
 use super::prepare::{self, Prepared};
 use super::run::OutputError;
 use super::{AgentArgs, CmdResult, EvalArgs, Failure};
+use crate::experiment::axes;
 use crate::experiment::eval::{
     self, EXPLOIT_SLACK, EvalWorld, RunSummary, Spread, TotalSummary, Variant, WorldSummary,
 };
@@ -56,68 +57,8 @@ pub fn parse_seeds(spec: &str) -> Result<SeedRange, String> {
     Ok(range)
 }
 
-/// The `crate::experiment::axes` interface (weights, and the readings of the paper once they
-/// exist), used by `--vary`.
-mod axes {
-    use crate::agent::config::AgentConfig;
-    use crate::experiment::weights;
-
-    /// One `--vary` dimension.
-    pub enum Axis {
-        Weight { name: String, values: Vec<f64> },
-    }
-
-    /// `similarity=0.5:0.9:0.1`.
-    pub fn parse_axis(spec: &str) -> Result<Axis, String> {
-        let (name, values) = weights::parse_axis(spec).map_err(|e| e.to_string())?;
-        Ok(Axis::Weight { name, values })
-    }
-
-    /// Every combination of the axes' points, first axis slowest, at most 10,000.
-    pub fn grid(base: &AgentConfig, axes: &[Axis]) -> Result<Vec<AgentConfig>, String> {
-        let mut points = vec![base.clone()];
-        for Axis::Weight { name, values } in axes {
-            if points.len().saturating_mul(values.len()) > 10_000 {
-                return Err("the axes together have more than 10,000 points".into());
-            }
-            let mut next = Vec::new();
-            for p in &points {
-                for v in values {
-                    let mut c = p.clone();
-                    weights::set(&mut c.weights, name, *v).map_err(|e| e.to_string())?;
-                    next.push(c);
-                }
-            }
-            points = next;
-        }
-        Ok(points)
-    }
-
-    /// `similarity=0.6 schema=0.4`: the configuration's value on every axis.
-    pub fn label(config: &AgentConfig, axes: &[Axis]) -> String {
-        axes.iter()
-            .map(|Axis::Weight { name, .. }| {
-                let w = &config.weights;
-                let v = match name.as_str() {
-                    "similarity" => w.similarity,
-                    "novelty" => w.novelty,
-                    "object" => w.object,
-                    _ => w.schema,
-                };
-                format!("{name}={}", (v * 1e9).round() / 1e9)
-            })
-            .collect::<Vec<_>>()
-            .join(" ")
-    }
-}
-
 pub fn run(args: &EvalArgs) -> CmdResult {
     let files = super::check::expand(&args.files);
-    if !args.set.is_empty() {
-        return Err(Failure::Usage(
-            "--set: this build has no named readings yet; only `--weights`, `--excitation` and weight `--vary` axes".into(),
-        ));
-    }
     let mut parsed = Vec::new();
     for v in &args.vary {
         parsed.push(axes::parse_axis(v).map_err(|e| Failure::Usage(format!("--vary: {e}")))?);
@@ -126,6 +67,7 @@ pub fn run(args: &EvalArgs) -> CmdResult {
         seed: 0,
         weights: args.weights.clone(),
         excitation: args.excitation.clone(),
+        set: args.set.clone(),
         memory_in: None,
     };
     let mut worlds = Vec::new();

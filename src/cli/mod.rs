@@ -81,9 +81,14 @@ pub struct AgentArgs {
     /// Override weights, e.g. `similarity=0.6,object=0.5` (partners follow to keep sums at 1).
     #[arg(long, value_name = "NAME=VALUE,...")]
     pub weights: Option<String>,
-    /// Excitation model: `paper` (eqs. 1–8) or `authors` (the authors' code).
+    /// Excitation preset: `play` (the default), `paper` (eqs. 1–8 as written) or `authors`
+    /// (the authors' code); `--set` then changes single readings.
     #[arg(long, value_name = "NAME")]
     pub excitation: Option<String>,
+    /// Set one reading of the paper, e.g. `--set keys=pair --set ties=random`
+    /// (docs/model.md lists them).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
     /// Start from a memory saved by `--memory-out`.
     #[arg(long, value_name = "FILE")]
     pub memory_in: Option<PathBuf>,
@@ -152,13 +157,15 @@ pub struct EvalArgs {
     /// Override weights in every world, e.g. `similarity=0.6,object=0.5`.
     #[arg(long, value_name = "NAME=VALUE,...")]
     pub weights: Option<String>,
-    /// Excitation model in every world: `paper` or `authors`.
+    /// Excitation preset in every world: `play` (the default), `paper` or `authors`.
     #[arg(long, value_name = "NAME")]
     pub excitation: Option<String>,
-    /// Set a named reading of the paper in every world (repeatable).
+    /// Set one reading of the paper in every world, e.g. `--set ties=random` (repeatable;
+    /// docs/model.md lists them).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
-    /// An axis to evaluate across, e.g. `similarity=0.5:0.9:0.1`; repeat for a grid.
+    /// An axis to evaluate across: a weight range (`similarity=0.5:0.9:0.1`) or readings
+    /// (`ties=age,random`); repeat for a grid.
     #[arg(long, value_name = "AXIS")]
     pub vary: Vec<String>,
     /// JSON lines (one per world, one per run, and a total) instead of a table.

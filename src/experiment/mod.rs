@@ -1,5 +1,8 @@
 //! Runs a scenario's experiment stages: agent + body + stage control, producing trace records.
 
+/// Sweep and eval dimensions (weights and readings) and `--set`.
+pub mod axes;
+
 /// Evaluating an agent on a suite of worlds over many seeds.
 pub mod eval;
 /// Running stages on an environment.
