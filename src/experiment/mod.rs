@@ -3,6 +3,8 @@
 /// Sweep and eval dimensions (weights and readings) and `--set`.
 pub mod axes;
 
+/// Evaluating an agent on a suite of worlds over many seeds.
+pub mod eval;
 /// Running stages on an environment.
 pub mod run;
 /// The rules world as an environment.
