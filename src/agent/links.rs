@@ -84,6 +84,7 @@ mod tests {
                 ball.clone(),
                 obs("hand", true, &[("x", 0), ("y", 4), ("grip", 0)]),
             ],
+            vec![obs("hand", true, &[("x", 0), ("y", 4)])],
         );
         // reach 1 3 needs the cube and an open hand: nothing reach 0 4 brought about.
         let reach_cube = schema(
@@ -93,6 +94,7 @@ mod tests {
                 cube.clone(),
                 obs("hand", true, &[("x", 1), ("y", 3), ("grip", 0)]),
             ],
+            vec![obs("hand", true, &[("x", 1), ("y", 3)])],
         );
         // grasp at (0, 4) needs the hand there: reach 0 4 brought that about.
         let grasp_ball = schema(
