@@ -111,8 +111,12 @@ switch! {
 switch! {
     /// Which objects a schema is scored by (Alg. 1's loop over objects).
     Aim {
-        /// The objects its action is aimed at (object–action pairs; section 2).
+        /// The objects its action is aimed at (object–action pairs; section 2); a schema aimed
+        /// at nothing competes only when no schema is aimed at anything.
         Pair = "pair",
+        /// As `pair`, but a schema aimed at nothing (a reach into an empty cell, a push beside
+        /// a crate) always competes, on its λ alone (its object part is 0).
+        Open = "open",
         /// Every perceived object, as the authors' code does.
         Scene = "scene",
     }
@@ -148,8 +152,11 @@ switch! {
         Kind = "kind",
         /// Per whole object perception.
         Object = "object",
-        /// Per object–action pair: grasping a familiar cube is still new.
+        /// Per object–action pair (the whole object): grasping a familiar cube is still new.
         Pair = "pair",
+        /// Per object–action pair, the object without its location (as `kind`): carrying a
+        /// cube elsewhere does not make it new.
+        PairKind = "pair_kind",
     }
 }
 
@@ -253,6 +260,11 @@ pub struct Readings {
     pub failure: Failure,
     /// How many steps a failure rules out (section 2.2.1: the next one).
     pub sit_out: u32,
+    /// The most chains found and scored in one step (Alg. 2 enumerates every path, which grows
+    /// with the graph's branching): paths are taken depth-first from the applicable schemas in
+    /// id order until the budget is spent; the rest are not candidates in that step.
+    #[serde(default = "default_chain_budget")]
+    pub chain_budget: u32,
     pub ties: Ties,
     pub conditions: Conditions,
     pub links: Links,
@@ -281,6 +293,7 @@ impl Readings {
         recency: Recency::Eq7,
         failure: Failure::Chain,
         sit_out: 1,
+        chain_budget: 100_000,
         ties: Ties::Age,
         conditions: Conditions::World,
         links: Links::Entail,
@@ -299,6 +312,7 @@ impl Readings {
         recency: Recency::Eq7,
         failure: Failure::Chain,
         sit_out: 1,
+        chain_budget: 100_000,
         ties: Ties::Age,
         conditions: Conditions::World,
         links: Links::Entail,
@@ -312,11 +326,12 @@ impl Readings {
         ties: Ties::Random,
         conditions: Conditions::Focus,
         links: Links::Enable,
+        chain_budget: 2_000,
         ..Readings::PAPER
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 14] = [
+    pub const NAMES: [&'static str; 15] = [
         "similarity",
         "aim",
         "object_term",
@@ -328,6 +343,7 @@ impl Readings {
         "recency",
         "failure",
         "sit_out",
+        "chain_budget",
         "ties",
         "conditions",
         "links",
@@ -347,6 +363,7 @@ impl Readings {
             "recency" => Recency::NAMES,
             "failure" => Failure::NAMES,
             "sit_out" => &["1", "2", "3", "5", "10"],
+            "chain_budget" => &["100", "1000", "2000", "10000", "100000"],
             "ties" => Ties::NAMES,
             "conditions" => Conditions::NAMES,
             "links" => Links::NAMES,
@@ -368,6 +385,7 @@ impl Readings {
             "recency" => self.recency.name().into(),
             "failure" => self.failure.name().into(),
             "sit_out" => self.sit_out.to_string(),
+            "chain_budget" => self.chain_budget.to_string(),
             "ties" => self.ties.name().into(),
             "conditions" => self.conditions.name().into(),
             "links" => self.links.name().into(),
@@ -383,11 +401,14 @@ impl Readings {
                 expected: Readings::NAMES.to_vec(),
             });
         };
+        let numeric = name == "sit_out" || name == "chain_budget";
         let bad = || ReadingError {
             message: format!(
                 "`{value}` is not a value of `{name}`; it takes {}",
                 if name == "sit_out" {
                     "a whole number of steps from 1 to 1000".to_string()
+                } else if name == "chain_budget" {
+                    "a whole number of chains from 1 to 1000000".to_string()
                 } else {
                     values
                         .iter()
@@ -396,11 +417,7 @@ impl Readings {
                         .join(", ")
                 }
             ),
-            expected: if name == "sit_out" {
-                Vec::new()
-            } else {
-                values.to_vec()
-            },
+            expected: if numeric { Vec::new() } else { values.to_vec() },
         };
         fn pick<T>(
             v: Option<T>,
@@ -426,6 +443,14 @@ impl Readings {
                 &mut self.sit_out,
                 bad,
             ),
+            "chain_budget" => pick(
+                value
+                    .parse::<u32>()
+                    .ok()
+                    .filter(|n| (1..=1_000_000).contains(n)),
+                &mut self.chain_budget,
+                bad,
+            ),
             "ties" => pick(Ties::from_name(value), &mut self.ties, bad),
             "conditions" => pick(Conditions::from_name(value), &mut self.conditions, bad),
             _ => pick(Links::from_name(value), &mut self.links, bad),
@@ -439,6 +464,10 @@ impl Readings {
             .map(|n| (*n, self.get(n).unwrap_or_default()))
             .collect()
     }
+}
+
+fn default_chain_budget() -> u32 {
+    Readings::PAPER.chain_budget
 }
 
 impl Default for Readings {

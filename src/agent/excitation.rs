@@ -288,7 +288,7 @@ pub fn score_schema(
 ) -> Scores {
     let scene: Vec<&Observation>;
     let objects = match ctx.readings.aim {
-        Aim::Pair => targets,
+        Aim::Pair | Aim::Open => targets,
         Aim::Scene => {
             scene = ctx.ws.iter().filter(|o| !o.body).collect();
             &scene[..]

@@ -471,9 +471,15 @@ impl Memory {
                 let k = self.whole_key(o);
                 vec![(k.clone(), k)]
             }
-            Keys::Pair => {
-                let whole = self.whole_key(o);
-                let StatKey::Whole { sensor, props } = whole.clone() else {
+            Keys::Pair | Keys::PairKind => {
+                let object = if self.readings.keys == Keys::Pair {
+                    self.whole_key(o)
+                } else {
+                    self.pair_object_key(o)
+                };
+                let (StatKey::Whole { sensor, props } | StatKey::Object { sensor, props }) =
+                    object.clone()
+                else {
                     return Vec::new();
                 };
                 vec![(
@@ -482,7 +488,7 @@ impl Memory {
                         sensor,
                         props,
                     },
-                    whole,
+                    object,
                 )]
             }
         }
@@ -493,6 +499,7 @@ impl Memory {
         match self.readings.keys {
             Keys::Feature => Self::feature_keys(o).collect(),
             Keys::Kind => vec![self.object_key(o)],
+            Keys::PairKind => vec![self.pair_object_key(o)],
             Keys::Object | Keys::Pair => vec![self.whole_key(o)],
         }
     }
@@ -515,6 +522,20 @@ impl Memory {
                 .iter()
                 .filter(|(k, _)| !self.location_props.contains(*k))
                 .map(|(k, v)| (k.clone(), v.clone()))
+                .collect(),
+        }
+    }
+
+    /// The object of an object–action pair: without its location, numbers taken to the
+    /// tolerance's grid (as [`Memory::whole_key`]).
+    fn pair_object_key(&self, o: &Observation) -> StatKey {
+        StatKey::Object {
+            sensor: o.sensor.clone(),
+            props: o
+                .props
+                .iter()
+                .filter(|(k, _)| !self.location_props.contains(*k))
+                .map(|(k, v)| (k.clone(), self.matcher.quantise(&o.sensor, k, v)))
                 .collect(),
         }
     }

@@ -515,10 +515,20 @@ impl Agent {
             .filter(|(id, _, _)| !self.memory.schema(*id).generalised)
             .map(|(id, _, _)| *id)
             .collect();
+        let budget = self.config.readings.chain_budget as usize;
         if limit >= 2 {
             for s in starts {
+                if paths.len() >= budget {
+                    break;
+                }
                 let mut path = vec![s];
-                self.extend_paths(&mut path, ChainStatics::default(), limit, &mut paths);
+                self.extend_paths(
+                    &mut path,
+                    ChainStatics::default(),
+                    limit,
+                    budget,
+                    &mut paths,
+                );
             }
         }
         // A failure rules out the chain (or, `failure: actions`, every chain with its actions)
@@ -554,6 +564,7 @@ impl Agent {
         path: &mut Vec<SchemaId>,
         sum: ChainStatics,
         limit: usize,
+        budget: usize,
         out: &mut Vec<(Vec<SchemaId>, ChainStatics)>,
     ) {
         if path.len() >= limit {
@@ -561,12 +572,15 @@ impl Agent {
         }
         let Some(&last) = path.last() else { return };
         for (next, w) in self.memory.links(last) {
+            if out.len() >= budget {
+                return;
+            }
             if path.contains(&next) {
                 continue;
             }
             path.push(next);
             out.push((path.clone(), sum + w));
-            self.extend_paths(path, sum + w, limit, out);
+            self.extend_paths(path, sum + w, limit, budget, out);
             path.pop();
         }
     }

@@ -1,0 +1,170 @@
+//! The readings of the paper as switches: `--set`, `model { }`, the presets, and random
+//! tie-breaking (different infants from one weight setting, one seed one trace).
+
+use std::process::Command;
+
+fn dps(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn trace(args: &[&str], name: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("dps-readings-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let path = dir.join(name);
+    let mut all: Vec<&str> = args.to_vec();
+    let p = path.to_string_lossy().into_owned();
+    all.extend(["--trace", p.as_str(), "-q"]);
+    let (code, _, err) = dps(&all);
+    assert_eq!(code, 0, "{err}");
+    std::fs::read_to_string(&path).unwrap_or_default()
+}
+
+/// The actions of the `play` stage, in order.
+fn played(text: &str) -> Vec<String> {
+    text.lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|r| r["type"] == "step" && r["stage"] == "play")
+        .map(|r| r["actions"].to_string())
+        .collect()
+}
+
+#[test]
+fn random_ties_give_different_infants_and_one_seed_one_trace() {
+    let world = "scenarios/suite/exp2-two-toys.dps";
+    let args = |seed: &'static str| {
+        vec![
+            "run",
+            world,
+            "--excitation",
+            "paper",
+            "--set",
+            "ties=random",
+            "--seed",
+            seed,
+        ]
+    };
+    let a = trace(&args("1"), "a.jsonl");
+    let a2 = trace(&args("1"), "a2.jsonl");
+    assert_eq!(a, a2, "the same seed must give a byte-identical trace");
+    let runs: Vec<Vec<String>> = ["2", "3", "4", "5"]
+        .iter()
+        .map(|s| played(&trace(&args(s), &format!("s{s}.jsonl"))))
+        .collect();
+    let first = played(&a);
+    assert!(
+        runs.iter().any(|r| r != &first),
+        "random tie-breaking changed nothing across seeds in a noise-free world"
+    );
+    // With ties by age the seed changes nothing in a noise-free world.
+    let age = |seed: &'static str| {
+        played(&trace(
+            &["run", world, "--excitation", "paper", "--seed", seed],
+            &format!("age{seed}.jsonl"),
+        ))
+    };
+    assert_eq!(age("1"), age("2"));
+}
+
+#[test]
+fn set_changes_one_reading_and_bad_values_are_usage_errors() {
+    let (code, _, err) = dps(&[
+        "run",
+        "scenarios/experiment-2-sim.dps",
+        "--set",
+        "ties=randon",
+        "-q",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("did you mean `random`"), "{err}");
+    let (code, _, err) = dps(&[
+        "run",
+        "scenarios/experiment-2-sim.dps",
+        "--set",
+        "habituatoin=eq4",
+        "-q",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("did you mean `habituation`"), "{err}");
+    // --set keys=pair on the paper preset is not the paper preset any more.
+    let paper = trace(
+        &[
+            "run",
+            "scenarios/suite/exp2-one-toy.dps",
+            "--excitation",
+            "paper",
+        ],
+        "paper.jsonl",
+    );
+    let paired = trace(
+        &[
+            "run",
+            "scenarios/suite/exp2-one-toy.dps",
+            "--excitation",
+            "paper",
+            "--set",
+            "keys=pair",
+        ],
+        "paired.jsonl",
+    );
+    assert_ne!(played(&paper), played(&paired));
+}
+
+#[test]
+fn the_agent_block_sets_readings_like_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("dps-readings-block-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let src = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/suite/exp2-one-toy.dps"),
+    )
+    .unwrap_or_default();
+    let with_block = src.replacen(
+        "agent {",
+        "agent {\n  excitation paper\n  model { keys: pair }",
+        1,
+    );
+    assert_ne!(with_block, src);
+    let file = dir.join("block.dps");
+    std::fs::write(&file, with_block).unwrap_or_default();
+    let f = file.to_string_lossy().into_owned();
+    let from_block = trace(&["run", f.as_str()], "block.jsonl");
+    let from_cli = trace(
+        &[
+            "run",
+            "scenarios/suite/exp2-one-toy.dps",
+            "--excitation",
+            "paper",
+            "--set",
+            "keys=pair",
+        ],
+        "cli.jsonl",
+    );
+    assert_eq!(played(&from_block), played(&from_cli));
+}
+
+#[test]
+fn a_sweep_varies_a_reading() {
+    let (code, out, err) = dps(&[
+        "sweep",
+        "scenarios/experiment-1b.dps",
+        "--vary",
+        "ties=age,random",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let points: Vec<serde_json::Value> = out
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    assert_eq!(points.len(), 2);
+    assert_eq!(points[0]["point"], "ties=age");
+    assert_eq!(points[1]["readings"]["ties"], "random");
+}
