@@ -246,7 +246,8 @@ pub fn run_one(world: &EvalWorld, variant: &Variant, seed: u64, fewest: Option<u
         &options,
     ) {
         Ok((agent, records)) => (Some(agent), records, None),
-        // The records up to the failure are lost with it; the run counts as not reaching.
+        // `simulate` keeps no records of a failed run: it counts as not reaching either goal
+        // (its stages are `None`) and says why in `error`.
         Err(e) => (None, Vec::new(), Some(error_text(&e))),
     };
     let mut summary = summarise_records(&records, fewest);
@@ -546,6 +547,31 @@ mod tests {
         assert_eq!((w.runs, w.play_reached, w.fewest_actions), (2, 0, None));
         assert_eq!(e.total.goal_runs, 0);
         assert_eq!(e.total.play_rate, None);
+    }
+
+    #[test]
+    fn a_run_that_fails_is_reported_and_counts_as_not_reached() {
+        // The first grasp moves the hand off the grid: the world refuses, the run stops.
+        let s = scenario(
+            "use std::grid\nbody hand { at: (0, 0) }\n\
+             rule slip: on grasp when body b => set b.at = (b.at.x - 1, b.at.y)\n\
+             agent { bootstrap grasp }\n\
+             experiment { stage play { until gone(hand); at most 3 } }",
+        );
+        let world = EvalWorld {
+            file: "slip".into(),
+            variants: vec![Variant {
+                label: String::new(),
+                config: s.agent.clone(),
+            }],
+            scenario: s,
+        };
+        let e = evaluate(&[world], &[1], &|| {});
+        assert!(e.runs[0].error.is_some(), "{:?}", e.runs[0]);
+        assert_eq!(e.runs[0].play_reached, None);
+        let w = &e.worlds[0];
+        assert_eq!((w.runs, w.play_reached, w.errors), (1, 0, 1));
+        assert_eq!(e.total.play_rate, Some(0.0));
     }
 
     #[test]
