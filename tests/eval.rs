@@ -119,13 +119,15 @@ fn the_suite_gives_one_consistent_world_line_per_file() {
 
 #[test]
 fn experiment_2_in_the_simulator_reaches_its_goal_and_replays_the_chain() {
-    // docs/experiments.md: the cube is dropped in play (28 executions) and the first exploit
-    // execution is the 4-schema chain, for every seed.
+    // docs/experiments.md: with the `paper` preset the cube is dropped in play (28
+    // executions) and the first exploit execution is the 4-schema chain, for every seed.
     let (code, out, err) = dps(&[
         "eval",
         "scenarios/experiment-2-sim.dps",
         "--seeds",
         "3",
+        "--excitation",
+        "paper",
         "--json",
     ]);
     assert_eq!(code, 0, "{err}");
@@ -134,6 +136,7 @@ fn experiment_2_in_the_simulator_reaches_its_goal_and_replays_the_chain() {
     assert_eq!(w["file"], "scenarios/experiment-2-sim.dps");
     assert_eq!(count(w, "runs"), 1);
     assert_eq!(count(w, "play_reached"), 1, "{w}");
+    assert_eq!(w["play_executions"]["median"], 28.0, "{w}");
     assert_eq!(w["fewest_actions"], 4);
     let run = of_type(&all, "run")[0];
     assert_eq!(run["seed"], 3);
