@@ -107,6 +107,8 @@ fn a_saved_memory_runs_the_second_stage_in_a_second_invocation() {
     let (code, _, err) = dps(&[
         "run",
         "scenarios/experiment-2-sim.dps",
+        "--excitation",
+        "paper",
         "--stage",
         "play",
         "--memory-out",
@@ -118,6 +120,8 @@ fn a_saved_memory_runs_the_second_stage_in_a_second_invocation() {
     let (code, _, err) = dps(&[
         "run",
         "scenarios/experiment-2-sim.dps",
+        "--excitation",
+        "paper",
         "--stage",
         "exploit",
         "--memory-in",

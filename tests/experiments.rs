@@ -49,11 +49,18 @@ fn stage_end(records: &[Record], stage: &str) -> (u32, EndReason) {
 
 // ---- Experiment 2 (sections 2.8, 2.9) ----------------------------------------------------
 
+/// The scenario's agent under a preset.
+fn preset(s: &Scenario, model: ExcitationModel) -> AgentConfig {
+    let mut config = s.agent.clone();
+    config.set_excitation(model);
+    config
+}
+
 #[test]
 fn experiment_2_drops_the_cube_in_play_and_exploits_the_four_schema_chain() {
     let s = scenario("experiment-2-sim");
     for seed in [0, 1, 7, 42, 1234] {
-        let records = run(&s, s.agent.clone(), seed);
+        let records = run(&s, preset(&s, ExcitationModel::Paper), seed);
         let (n, reason) = stage_end(&records, "play");
         assert_eq!(
             reason,
@@ -87,6 +94,26 @@ fn experiment_2_drops_the_cube_in_play_and_exploits_the_four_schema_chain() {
             "seed {seed}"
         );
     }
+}
+
+#[test]
+fn experiment_2_under_the_default_drops_the_cube_within_30_and_mostly_repeats_it() {
+    // docs/experiments.md, "the default preset": every seed drops the cube within 30
+    // executions; the exploit stage puts it in the hole again for most seeds (17 of 20), but its
+    // first execution is the paper's 4-schema chain for only some of them.
+    let s = scenario("experiment-2-sim");
+    assert_eq!(s.agent.excitation, ExcitationModel::Play);
+    let mut again = 0;
+    for seed in 1..=20 {
+        let records = run(&s, s.agent.clone(), seed);
+        let (n, reason) = stage_end(&records, "play");
+        assert_eq!(reason, EndReason::Condition, "seed {seed}");
+        assert!(n <= 30, "seed {seed}: {n} executions");
+        if stage_end(&records, "exploit").1 == EndReason::Condition {
+            again += 1;
+        }
+    }
+    assert!(again >= 15, "{again} of 20");
 }
 
 #[test]
@@ -176,9 +203,9 @@ fn table_2_with_the_paper_model_flips_later_the_more_the_objects_differ() {
 
 // ---- Experiment 1B, Figure 8 (sections 2.5, 2.7) ------------------------------------------
 
-fn switches(w4: f64) -> usize {
+fn switches(w4: f64, model: ExcitationModel) -> usize {
     let s = scenario("experiment-1b");
-    let mut config = s.agent.clone();
+    let mut config = preset(&s, model);
     weights::set(&mut config.weights, "schema", w4).unwrap_or(());
     let records = run(&s, config, 0);
     let play = steps(&records, "play");
@@ -190,12 +217,39 @@ fn switches(w4: f64) -> usize {
 
 #[test]
 fn figure_8_switches_grow_with_the_schema_weight() {
-    let counts: Vec<usize> = (1..=9).map(|i| switches(i as f64 / 10.0)).collect();
-    assert!(counts.windows(2).all(|w| w[0] <= w[1]), "{counts:?}");
-    assert!(counts[8] > counts[0], "{counts:?}");
+    for model in [ExcitationModel::Paper, ExcitationModel::Authors] {
+        let counts: Vec<usize> = (1..=9).map(|i| switches(i as f64 / 10.0, model)).collect();
+        assert!(
+            counts.windows(2).all(|w| w[0] <= w[1]),
+            "{model:?} {counts:?}"
+        );
+        assert!(counts[8] > counts[0], "{model:?} {counts:?}");
+    }
+}
+
+#[test]
+fn figure_8_under_the_default_always_alternates() {
+    // Object–action statistics (`keys: pair`) keep the untried action novel, so the default
+    // alternates whatever ω4 is: Figure 8's trend needs the paper's per-feature statistics
+    // (docs/experiments.md).
+    let counts: Vec<usize> = (1..=9)
+        .map(|i| switches(i as f64 / 10.0, ExcitationModel::Play))
+        .collect();
+    assert_eq!(counts, vec![7; 9]);
 }
 
 // ---- Experiment 2 on the iCub-like body (sections 2.8.1, 2.10) ---------------------------
+
+#[test]
+fn experiment_2_icub_drops_the_ball_in_play_for_most_seeds_under_the_default() {
+    let s = scenario("experiment-2-icub");
+    let dropped = (1..=5)
+        .filter(|seed| {
+            stage_end(&run(&s, s.agent.clone(), *seed), "play").1 == EndReason::Condition
+        })
+        .count();
+    assert!(dropped >= 4, "{dropped} of 5");
+}
 
 #[test]
 fn experiment_2_icub_runs_with_noise_and_the_seed_matters() {

@@ -119,7 +119,8 @@ fn experiment_2_is_what_the_contract_fixes() {
         (0.5, 0.5, 0.6, 0.4)
     );
     assert_eq!(s.agent.chain_limit, 5);
-    assert_eq!(s.agent.excitation, ExcitationModel::Paper);
+    // No `excitation` line: the default preset.
+    assert_eq!(s.agent.excitation, ExcitationModel::Play);
     // play until the cube is gone, at most 100; reset; exploit at most 5.
     assert_eq!(s.stages.len(), 2);
     assert_eq!(s.stages[0].name, "play");

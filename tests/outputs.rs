@@ -12,7 +12,11 @@ fn run(name: &str) -> (dps::agent::Agent, Vec<dps::experiment::trace::Record>) {
         candidates: true,
         stop: None,
     };
-    simulate(&s, s.agent.clone(), None, 0, &options).unwrap_or_else(|e| panic!("{e}"))
+    // The snapshots document the paper's experiments under the `paper` preset
+    // (docs/experiments.md); the default preset is measured by `dps eval`.
+    let mut config = s.agent.clone();
+    config.set_excitation(dps::agent::config::ExcitationModel::Paper);
+    simulate(&s, config, None, 0, &options).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The learned graph without the untouched bootstrap schemas, as `dps graph` shows it.

@@ -39,12 +39,12 @@ impl Default for Weights {
 #[serde(rename_all = "lowercase")]
 pub enum ExcitationModel {
     /// Equations 1–8 of the paper, each schema scored by the object(s) its action aims at.
-    #[default]
     Paper,
     /// The formulas of the authors' own implementation.
     Authors,
     /// The paper's equations with the readings that let the agent play in worlds the paper
     /// never described (object–action statistics, enabling links, focused conditions, ...).
+    #[default]
     Play,
 }
 
@@ -190,6 +190,9 @@ switch! {
         /// Eq. 8 for a chain: `ω3 · (its members' object part) + ω4 · min(Diff / 2 len, 1) ·
         /// recency · C_r`, on the schemas' scale, so habituation fades a chain too.
         Eq8 = "eq8",
+        /// As `eq8`, but the object part is its most exciting member's: a new chain is at
+        /// least as exciting as its best step, and fades only when all its steps have.
+        Eq8Max = "eq8_max",
     }
 }
 

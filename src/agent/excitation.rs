@@ -373,7 +373,7 @@ pub fn score_chain(
     let len = members.len().max(1) as f64;
     let r = ctx.readings;
     match r.chain {
-        ChainScore::Diff | ChainScore::Eq8 => {
+        ChainScore::Diff | ChainScore::Eq8 | ChainScore::Eq8Max => {
             // Diff is "an excitation": the change, capped at 1, fading with the chain's own
             // recency as λ does (eq. 7); then times C_r (line 36).
             let recency = chain_recency(r.recency, chain.last_run, ctx.now);
@@ -634,7 +634,10 @@ mod tests {
             }
         );
         // Paper chain excitation: min(1 / (2 · 2), 1) · e^0 · 1 = 0.25
-        let mem = Memory::default();
+        let mem = Memory {
+            readings: Readings::PAPER,
+            ..Memory::default()
+        };
         let m = Matcher::default();
         let ctx = Ctx {
             readings: Readings::PAPER,
@@ -703,7 +706,10 @@ mod tests {
             focus: vec![],
             effects: vec![],
         };
-        let mem = Memory::default();
+        let mem = Memory {
+            readings: Readings::PAPER,
+            ..Memory::default()
+        };
         let m = Matcher::default();
         let ws = [cube.clone()];
         let ctx = Ctx {

@@ -306,7 +306,11 @@ impl Agent {
         // Whether a schema's postconditions already hold, memoised per last member.
         let mut holds: BTreeMap<SchemaId, bool> = BTreeMap::new();
         // `chain: eq8`: each member's object part, memoised per (member, first or not).
-        let eq8 = self.config.readings.chain == ChainScore::Eq8;
+        let eq8 = matches!(
+            self.config.readings.chain,
+            ChainScore::Eq8 | ChainScore::Eq8Max
+        );
+        let best_member = self.config.readings.chain == ChainScore::Eq8Max;
         let mut parts: BTreeMap<(SchemaId, bool), Option<excitation::ObjectPart>> = BTreeMap::new();
         for (cid, statics) in chain_ids {
             let c = self.memory.chain(cid);
@@ -324,6 +328,7 @@ impl Agent {
             let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
             let object = if eq8 {
                 let mut sum = (0.0, 0.0, 0.0, 0.0);
+                let mut best: Option<excitation::ObjectPart> = None;
                 let mut n = 0.0;
                 for (i, m) in members.iter().enumerate() {
                     let part = *parts
@@ -332,9 +337,16 @@ impl Agent {
                     if let Some(p) = part {
                         sum = (sum.0 + p.0, sum.1 + p.1, sum.2 + p.2, sum.3 + p.3);
                         n += 1.0;
+                        if best.is_none_or(|b| p.0 > b.0) {
+                            best = Some(p);
+                        }
                     }
                 }
-                (n > 0.0).then(|| (sum.0 / n, sum.1 / n, sum.2 / n, sum.3 / n))
+                if best_member {
+                    best
+                } else {
+                    (n > 0.0).then(|| (sum.0 / n, sum.1 / n, sum.2 / n, sum.3 / n))
+                }
             } else {
                 None
             };

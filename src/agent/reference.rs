@@ -329,6 +329,7 @@ mod tests {
     fn build(model: ExcitationModel, raws: &[Raw], perceived: &[Vec<Observation>]) -> Agent {
         let cfg = AgentConfig {
             excitation: model,
+            readings: model.readings(),
             bootstrap: vec![
                 BootstrapSchema {
                     action: ActionCall::new("grasp", vec![]),

@@ -5,7 +5,7 @@
 
 use std::collections::BTreeMap;
 
-use dps::agent::config::{AgentConfig, BootstrapSchema, Weights};
+use dps::agent::config::{AgentConfig, BootstrapSchema, ExcitationModel, Weights};
 use dps::body::{
     ActionCall, ActionSpec, Body, BodyError, BodySpec, Observation, ParamKind, ParamSpec,
     Performed, PropRange, Value,
@@ -321,7 +321,7 @@ pub fn exp2() -> (Grid, AgentConfig) {
             schema: 0.4,
         },
         bootstrap: boot,
-        ..AgentConfig::default()
+        ..paper()
     };
     (g, cfg)
 }
@@ -343,7 +343,7 @@ pub fn exp1a(similarity: f64) -> (Grid, AgentConfig) {
             schema: 0.4,
         },
         bootstrap: reach_bootstrap(5, 5),
-        ..AgentConfig::default()
+        ..paper()
     };
     (g, cfg)
 }
@@ -365,7 +365,15 @@ pub fn exp1b(schema_weight: f64) -> (Grid, AgentConfig) {
             schema: schema_weight,
         },
         bootstrap: vec![plain("press"), plain("squish")],
-        ..AgentConfig::default()
+        ..paper()
     };
     (g, cfg)
+}
+
+/// The mock-body tests hold the `paper` preset's readings (docs/model.md); the default preset
+/// is measured on the world suite instead.
+pub fn paper() -> AgentConfig {
+    let mut c = AgentConfig::default();
+    c.set_excitation(ExcitationModel::Paper);
+    c
 }
