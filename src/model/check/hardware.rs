@@ -312,6 +312,23 @@ impl Checker<'_> {
             }
             match c {
                 b'(' => {
+                    // The same limit as the scenario's own brackets: the Bottle is built, sent
+                    // and matched recursively, so its depth must stay bounded.
+                    if stack.len() > crate::syntax::MAX_NESTING {
+                        self.problems.push(
+                            Problem::at(
+                                "dps::check::template_depth",
+                                format!(
+                                    "the command's lists are nested more than {} deep",
+                                    crate::syntax::MAX_NESTING
+                                ),
+                                at(i, i + 1),
+                                "this `(` is too deep",
+                            )
+                            .help("a robot command needs a few levels of lists at most"),
+                        );
+                        return None;
+                    }
                     stack.push(Vec::new());
                     i += 1;
                 }
