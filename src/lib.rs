@@ -10,6 +10,8 @@ pub mod body;
 pub mod cli;
 // Experiment stages: agent + body, producing step records.
 pub mod experiment;
+// Reading and writing files safely: bounded reads, exclusive temporary files.
+pub mod files;
 // Robot bodies over YARP.
 pub mod hardware;
 // AST → checked model (imports, names, types, ranges).

@@ -84,6 +84,10 @@ pub struct AgentArgs {
     /// Start from a memory saved by `--memory-out`.
     #[arg(long, value_name = "FILE")]
     pub memory_in: Option<PathBuf>,
+    /// Use the `--memory-in` memory even if it was learned with another body or other
+    /// bootstrap schemas than the scenario's (it is then not checked against the scenario).
+    #[arg(long, requires = "memory_in")]
+    pub accept_mismatched_memory: bool,
 }
 
 #[derive(Debug, Args)]
@@ -271,5 +275,7 @@ pub fn render(
                 .render_report(&mut out, diag);
         }
     }
-    out
+    // Whatever a diagnostic quotes (a reply from a port, a memory file), a bidirectional
+    // control never reaches the terminal raw.
+    crate::syntax::source::defuse_bidi(&out).into_owned()
 }

@@ -23,6 +23,9 @@ enum Key {
 /// Imports nested deeper than this are refused (each level is a recursive call).
 const MAX_IMPORT_DEPTH: usize = 64;
 
+/// At most this many bidirectional controls are pointed at one by one, per file.
+const MAX_BIDI_REPORTS: usize = 10;
+
 /// Files bigger than this are refused unread (a scenario is a few kilobytes).
 const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
 
@@ -101,56 +104,38 @@ fn finish(problems: Vec<Problem>, sources: &Sources) -> Diagnostics {
     }
 }
 
-/// Read a file as UTF-8 text, as a problem if it cannot be.
+/// Read a file as UTF-8 text, as a problem if it cannot be: only a regular file, never more
+/// than [`MAX_FILE_BYTES`] (read through a bounded reader, whatever the file says its size is).
 fn read(path: &Path) -> Result<String, Problem> {
+    use crate::files::ReadError;
     let shown = path.display().to_string();
-    let meta = std::fs::metadata(path).map_err(|e| {
-        Problem::new(
-            "dps::load::unreadable",
-            format!("cannot read `{shown}`: {}", io_words(&e)),
-        )
-        .help("check the path; relative paths are resolved from the current folder")
-    })?;
-    if meta.is_dir() {
-        return Err(Problem::new(
-            "dps::load::unreadable",
-            format!("`{shown}` is a folder, not a file"),
-        )
-        .help("name a `.dps` file (`dps check` also takes a folder that has some)"));
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(Problem::new(
-            "dps::load::too_big",
-            format!(
-                "`{shown}` is {} bytes, more than a scenario can be",
-                meta.len()
-            ),
-        )
-        .help(format!(
-            "scenario files are limited to {MAX_FILE_BYTES} bytes"
-        )));
-    }
-    let bytes = std::fs::read(path).map_err(|e| {
-        Problem::new(
-            "dps::load::unreadable",
-            format!("cannot read `{shown}`: {}", io_words(&e)),
-        )
-    })?;
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        Problem::new(
+    match crate::files::read_text_bounded(path, MAX_FILE_BYTES) {
+        Ok(Ok(text)) => Ok(text),
+        Ok(Err(at)) => Err(Problem::new(
             "dps::parse::not_utf8",
             format!("`{shown}` is not UTF-8 text (invalid byte at offset {at})"),
         )
-        .help("scenario files must be UTF-8 text; is this the right file?")
-    })
-}
-
-fn io_words(e: &std::io::Error) -> String {
-    match e.kind() {
-        std::io::ErrorKind::NotFound => "no such file".into(),
-        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
-        _ => e.to_string().to_lowercase(),
+        .help("scenario files must be UTF-8 text; is this the right file?")),
+        Err(ReadError::TooBig { limit }) => Err(Problem::new(
+            "dps::load::too_big",
+            format!("`{shown}` is longer than a scenario can be"),
+        )
+        .help(format!("scenario files are limited to {limit} bytes"))),
+        Err(ReadError::NotRegular { what: "a folder" }) => Err(Problem::new(
+            "dps::load::unreadable",
+            format!("`{shown}` is a folder, not a file"),
+        )
+        .help("name a `.dps` file (`dps check` also takes a folder that has some)")),
+        Err(e @ ReadError::NotRegular { .. }) => Err(Problem::new(
+            "dps::load::unreadable",
+            format!("cannot read `{shown}`: {e}"),
+        )
+        .help("a scenario is a regular `.dps` file; devices, FIFOs and sockets are not read")),
+        Err(e) => Err(Problem::new(
+            "dps::load::unreadable",
+            format!("cannot read `{shown}`: {e}"),
+        )
+        .help("check the path; relative paths are resolved from the current folder")),
     }
 }
 
@@ -158,7 +143,35 @@ impl Loader {
     /// Parse a module, load its imports (depth first, in order), then queue it.
     fn module(&mut self, key: Key, id: FileId, dir: PathBuf, via: Option<Span>) {
         let text = match self.sources.get(id) {
-            Some(f) => f.text.clone(),
+            Some(f) => {
+                for &(at, c) in f.bidi.iter().take(MAX_BIDI_REPORTS) {
+                    self.problems.push(
+                        Problem::at(
+                            "dps::parse::bidi",
+                            format!(
+                                "a bidirectional control character (U+{:04X}) is in the text",
+                                c as u32
+                            ),
+                            Span::new(id, at, at + c.len_utf8()),
+                            "shown here as �",
+                        )
+                        .help(
+                            "remove it: it can make the text display differently from what it is",
+                        ),
+                    );
+                }
+                if f.bidi.len() > MAX_BIDI_REPORTS {
+                    self.problems.push(Problem::new(
+                        "dps::parse::bidi",
+                        format!(
+                            "and {} more bidirectional control characters in `{}`",
+                            f.bidi.len() - MAX_BIDI_REPORTS,
+                            f.name
+                        ),
+                    ));
+                }
+                f.text.clone()
+            }
             None => return,
         };
         let file = match syntax::parse_file(id, &text) {
@@ -288,6 +301,30 @@ impl Loader {
                     ast::UseTarget::Path(p) => dir.join(p),
                     _ => path.clone(),
                 };
+                // Only scenario modules are read: a `use` can never make dps read (and echo
+                // in a syntax diagnostic) some other file, whatever the path says.
+                let is_dps = |p: &Path| p.extension().is_some_and(|e| e == "dps");
+                if !is_dps(&shown) || !is_dps(path) {
+                    let what = if is_dps(&shown) {
+                        format!(
+                            "`{}` links to `{}`, which is not a `.dps` file",
+                            shown.display(),
+                            path.display()
+                        )
+                    } else {
+                        format!("`{}` is not a `.dps` file", shown.display())
+                    };
+                    self.problems.push(
+                        Problem::at(
+                            "dps::load::not_a_module",
+                            what,
+                            u.span,
+                            "not a scenario module",
+                        )
+                        .help("only `.dps` files (and the `std::` modules) can be imported; the file was not read"),
+                    );
+                    return;
+                }
                 match read(&shown) {
                     Ok(text) => {
                         let id = self.sources.add(shown.display().to_string(), text);

@@ -39,7 +39,33 @@ impl Span {
 #[derive(Clone, Debug)]
 pub struct SourceFile {
     pub name: String,
+    /// The text as parsed: a leading UTF-8 byte-order mark removed, and every bidirectional
+    /// control character replaced by U+FFFD (the same length, so spans stay exact), so that no
+    /// diagnostic ever echoes one raw.
     pub text: Arc<String>,
+    /// Where bidirectional control characters were (byte offset, the character), to be
+    /// reported: they can make a line display differently from what it is ("Trojan Source").
+    pub bidi: Vec<(usize, char)>,
+}
+
+/// The byte-order mark some editors put at the start of a UTF-8 file.
+pub const BOM: char = '\u{feff}';
+
+/// Bidirectional embedding, override and isolate controls (U+202A–U+202E, U+2066–U+2069).
+pub fn is_bidi_control(c: char) -> bool {
+    matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `text` with every bidirectional control replaced by U+FFFD (both are 3 bytes in UTF-8).
+pub fn defuse_bidi(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.chars().any(is_bidi_control) {
+        text.chars()
+            .map(|c| if is_bidi_control(c) { '\u{fffd}' } else { c })
+            .collect::<String>()
+            .into()
+    } else {
+        text.into()
+    }
 }
 
 /// Every file loaded for one scenario (the root and its imports), so that a diagnostic in an
@@ -51,9 +77,21 @@ pub struct Sources {
 
 impl Sources {
     pub fn add(&mut self, name: impl Into<String>, text: impl Into<String>) -> FileId {
+        let mut text: String = text.into();
+        if text.starts_with(BOM) {
+            text.drain(..BOM.len_utf8());
+        }
+        let bidi: Vec<(usize, char)> = text
+            .char_indices()
+            .filter(|(_, c)| is_bidi_control(*c))
+            .collect();
+        if !bidi.is_empty() {
+            text = defuse_bidi(&text).into_owned();
+        }
         self.files.push(SourceFile {
-            name: name.into(),
-            text: Arc::new(text.into()),
+            name: defuse_bidi(&name.into()).into_owned(),
+            text: Arc::new(text),
+            bidi,
         });
         FileId(self.files.len() - 1)
     }

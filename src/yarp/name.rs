@@ -47,13 +47,21 @@ pub fn config_file() -> Option<PathBuf> {
     var("HOME").map(|h| h.join(".config").join("yarp").join("yarp.conf"))
 }
 
+/// `yarp.conf` files longer than this are refused unread.
+pub const MAX_CONFIG_BYTES: u64 = 64 * 1024;
+
 /// Read a `yarp.conf` (`HOST PORT [yarp]`, or the `[name]` group form).
 pub fn read_config(path: &Path) -> Result<SocketAddr, YarpError> {
     let err = |reason: String| YarpError::Config {
         path: path.display().to_string(),
         reason,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    // a yarp.conf is one line; a device or FIFO named there must not hang dps
+    let text = match crate::files::read_text_bounded(path, MAX_CONFIG_BYTES) {
+        Ok(Ok(t)) => t,
+        Ok(Err(at)) => return Err(err(format!("it is not text (invalid byte at offset {at})"))),
+        Err(e) => return Err(err(e.to_string())),
+    };
     let words: Vec<&str> = text
         .split([' ', '\t', '\n', '\r', '"'])
         .filter(|w| !w.is_empty())
@@ -130,6 +138,10 @@ impl NameServer {
                 self.timeout.as_millis()
             )),
             ReadFail::Closed => down("it closed the connection".into()),
+            ReadFail::TooLong => down(format!(
+                "its reply to `{request}` has a line longer than {} bytes",
+                super::wire::MAX_LINE
+            )),
             ReadFail::Io(e) => down(e.to_string()),
         };
         let welcome = conn.read_line(deadline).map_err(fail)?;
