@@ -31,7 +31,12 @@ pub fn prepare(file: &Path, args: &AgentArgs) -> Result<Prepared, Failure> {
             .map_err(|e| Failure::Usage(format!("--weights: {e}")))?;
     }
     let memory = match &args.memory_in {
-        Some(path) => Some(read_memory(path)?),
+        Some(path) => Some(read_memory(
+            path,
+            &scenario,
+            &config,
+            args.accept_mismatched_memory,
+        )?),
         None => None,
     };
     Ok(Prepared {
@@ -79,6 +84,32 @@ pub enum MemoryError {
         at: SourceSpan,
         reason: String,
     },
+    #[error("the memory file `{path}` has version {found}; this dps reads version 1")]
+    #[diagnostic(
+        code(dps::run::memory_version),
+        help("it was written by another version of dps (or edited); run it with that version")
+    )]
+    Version { path: String, found: String },
+    #[error("the memory file `{path}` cannot be a memory for this scenario: {reason}")]
+    #[diagnostic(
+        code(dps::run::memory_invalid),
+        help(
+            "give a memory saved by `dps run --memory-out` from this scenario; \
+             `--accept-mismatched-memory` loads it without this check"
+        )
+    )]
+    Invalid { path: String, reason: String },
+    #[error(
+        "the memory file `{path}` was learned with another body or other bootstrap schemas:{differences}"
+    )]
+    #[diagnostic(
+        code(dps::run::memory_mismatch),
+        help(
+            "give a memory saved from this scenario, or pass `--accept-mismatched-memory` to \
+             use it anyway (its schemas then replace the scenario's bootstrap schemas)"
+        )
+    )]
+    Mismatch { path: String, differences: String },
     #[error("cannot write the memory file `{path}`: {reason}")]
     #[diagnostic(
         code(dps::run::memory_write),
@@ -87,22 +118,104 @@ pub enum MemoryError {
     Write { path: String, reason: String },
 }
 
-/// Read a memory saved by `--memory-out`.
-pub fn read_memory(path: &Path) -> Result<Memory, Failure> {
+/// Read a memory saved by `--memory-out` for `scenario`: bounded, version 1, every schema
+/// possible for the scenario's body, and (unless `accept_mismatch`) learned with the same body
+/// and bootstrap schemas. A memory saved before fingerprints existed loads with a note.
+pub fn read_memory(
+    path: &Path,
+    scenario: &Scenario,
+    config: &AgentConfig,
+    accept_mismatch: bool,
+) -> Result<Memory, Failure> {
+    use crate::experiment::memory_file::{self, LoadError};
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| MemoryError::Read {
-        path: shown.clone(),
-        reason: e.to_string(),
-    })?;
-    serde_json::from_str(&text).map_err(|e| {
-        let offset = offset_of(&text, e.line(), e.column());
-        Failure::from(MemoryError::Format {
+    let text = match crate::files::read_text_bounded(path, memory_file::MAX_MEMORY_BYTES) {
+        Ok(Ok(t)) => t,
+        Ok(Err(at)) => {
+            return Err(MemoryError::Read {
+                path: shown,
+                reason: format!("it is not UTF-8 text (invalid byte at offset {at})"),
+            }
+            .into());
+        }
+        Err(e) => {
+            return Err(MemoryError::Read {
+                path: shown,
+                reason: e.to_string(),
+            }
+            .into());
+        }
+    };
+    let loaded = memory_file::parse(&text).map_err(|e| match e {
+        LoadError::Format {
+            reason,
+            line,
+            column,
+        } => {
+            let offset = offset_of(&text, line, column);
+            Failure::from(MemoryError::Format {
+                path: shown.clone(),
+                text: NamedSource::new(shown.clone(), text.clone()),
+                at: SourceSpan::from((offset, 0)),
+                reason,
+            })
+        }
+        LoadError::Version { found } => Failure::from(MemoryError::Version {
             path: shown.clone(),
-            text: NamedSource::new(shown, text.clone()),
-            at: SourceSpan::from((offset, 0)),
-            reason: e.to_string(),
-        })
-    })
+            found,
+        }),
+        LoadError::Invalid { reason } => Failure::from(MemoryError::Invalid {
+            path: shown.clone(),
+            reason,
+        }),
+    })?;
+    // The body the memory is for: the simulator's, or the one of any of the scenario's
+    // hardware profiles (their sensor ranges are the profile's).
+    let world_spec = crate::body::Body::spec(&crate::world::World::new(scenario, 0)).clone();
+    let mut bodies = vec![world_spec.clone()];
+    bodies.extend(
+        scenario
+            .hardware
+            .iter()
+            .map(|p| crate::hardware::codec::body_spec(p, &world_spec)),
+    );
+    let invalid = |e: LoadError| match e {
+        LoadError::Invalid { reason } => Failure::from(MemoryError::Invalid {
+            path: shown.clone(),
+            reason,
+        }),
+        other => Failure::Usage(format!("{other:?}")),
+    };
+    match &loaded.fingerprint {
+        None => eprintln!(
+            "note: `{shown}` was saved without a fingerprint (by an older dps), so it cannot be \
+             checked against the scenario; it is used as it is"
+        ),
+        Some(saved) if !accept_mismatch => {
+            let ours: Vec<memory_file::Fingerprint> = bodies
+                .iter()
+                .map(|b| memory_file::Fingerprint::new(b, &config.bootstrap))
+                .collect();
+            if !ours.iter().any(|f| f == saved) {
+                let differences = saved.differences(&ours[0]);
+                return Err(MemoryError::Mismatch {
+                    path: shown,
+                    differences: differences.iter().map(|d| format!("\n  - {d}")).collect(),
+                }
+                .into());
+            }
+        }
+        Some(_) => {}
+    }
+    match memory_file::validate(&loaded.memory, &world_spec) {
+        Ok(()) => {}
+        Err(LoadError::Invalid { reason }) if accept_mismatch => eprintln!(
+            "warning: `{shown}`: {reason}; used anyway (--accept-mismatched-memory), the run \
+             fails if the agent chooses that schema"
+        ),
+        Err(e) => return Err(invalid(e)),
+    }
+    Ok(loaded.memory)
 }
 
 fn offset_of(text: &str, line: usize, column: usize) -> usize {
@@ -114,9 +227,22 @@ fn offset_of(text: &str, line: usize, column: usize) -> usize {
     (start + column.saturating_sub(1)).min(text.len())
 }
 
-/// Write the memory atomically: to a temporary file beside it, then renamed, so an interrupted
-/// write never leaves a half-written memory (and never destroys the previous one).
-pub fn write_memory(path: &Path, memory: &Memory) -> Result<(), Box<MemoryError>> {
+/// What a memory learned by `agent` on `body` depends on, to be saved with it.
+pub fn fingerprint(
+    body: &crate::body::BodySpec,
+    agent: &crate::agent::Agent,
+) -> crate::experiment::memory_file::Fingerprint {
+    crate::experiment::memory_file::Fingerprint::new(body, &agent.config().bootstrap)
+}
+
+/// Write the memory atomically (see [`crate::files::write_atomic`]): an interrupted write never
+/// leaves a half-written memory, never destroys the previous one and never follows a symlink
+/// planted beside it.
+pub fn write_memory(
+    path: &Path,
+    memory: &Memory,
+    fingerprint: &crate::experiment::memory_file::Fingerprint,
+) -> Result<(), Box<MemoryError>> {
     let shown = path.display().to_string();
     let fail = |e: &dyn std::fmt::Display| {
         Box::new(MemoryError::Write {
@@ -124,11 +250,69 @@ pub fn write_memory(path: &Path, memory: &Memory) -> Result<(), Box<MemoryError>
             reason: e.to_string(),
         })
     };
-    let json = serde_json::to_string_pretty(memory).map_err(|e| fail(&e))?;
-    let tmp = path.with_extension("dps-tmp");
-    std::fs::write(&tmp, json + "\n").map_err(|e| fail(&e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail(&e)
-    })
+    let json =
+        crate::experiment::memory_file::to_json(memory, fingerprint).map_err(|e| fail(&e))?;
+    crate::files::write_atomic(path, json.as_bytes()).map_err(|e| fail(&e))
+}
+
+/// Save a memory that could not be written where asked to a new file with an unpredictable
+/// name in the temporary folder; its path.
+pub fn write_memory_fallback(
+    memory: &Memory,
+    fingerprint: &crate::experiment::memory_file::Fingerprint,
+) -> std::io::Result<std::path::PathBuf> {
+    let json = crate::experiment::memory_file::to_json(memory, fingerprint)
+        .map_err(std::io::Error::other)?;
+    crate::files::write_new_temp("dps-memory-", ".json", json.as_bytes())
+}
+
+/// Refuse (a usage error, before anything is written) output files that name an input file or
+/// each other: `--trace` over the scenario would destroy it. Paths are compared canonicalised,
+/// and existing files also by device and inode (hard links, bind mounts).
+pub fn check_outputs(inputs: &[&Path], outputs: &[(&str, &Path)]) -> Result<(), Failure> {
+    fn identity(p: &Path) -> Option<(Option<(u64, u64)>, std::path::PathBuf)> {
+        let canonical = match p.canonicalize() {
+            Ok(c) => c,
+            // not there yet: its folder's canonical path and its name
+            Err(_) => {
+                let parent = match p.parent() {
+                    Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                    _ => std::path::PathBuf::from("."),
+                };
+                parent.canonicalize().ok()?.join(p.file_name()?)
+            }
+        };
+        #[cfg(unix)]
+        let inode = {
+            use std::os::unix::fs::MetadataExt;
+            std::fs::metadata(p).ok().map(|m| (m.dev(), m.ino()))
+        };
+        #[cfg(not(unix))]
+        let inode = None;
+        Some((inode, canonical))
+    }
+    let same = |a: &Path, b: &Path| match (identity(a), identity(b)) {
+        (Some((ia, ca)), Some((ib, cb))) => ca == cb || (ia.is_some() && ia == ib),
+        _ => false,
+    };
+    for (i, (flag, out)) in outputs.iter().enumerate() {
+        for input in inputs {
+            if same(out, input) {
+                return Err(Failure::Usage(format!(
+                    "{flag} `{}` is the input file `{}`; writing it would destroy it (nothing was written)",
+                    out.display(),
+                    input.display()
+                )));
+            }
+        }
+        for (other_flag, other) in &outputs[..i] {
+            if same(out, other) {
+                return Err(Failure::Usage(format!(
+                    "{flag} and {other_flag} name the same file `{}`; give each its own (nothing was written)",
+                    out.display()
+                )));
+            }
+        }
+    }
+    Ok(())
 }

@@ -35,6 +35,7 @@ impl OutputError {
 }
 
 pub fn run(args: &RunArgs) -> CmdResult {
+    check_paths(args)?;
     let Prepared {
         scenario,
         config,
@@ -52,6 +53,21 @@ pub fn run(args: &RunArgs) -> CmdResult {
         None => Agent::new(config, spec),
     };
     play(&scenario.stages, &mut agent, &mut world, args)
+}
+
+/// An output naming an input (or another output) is refused before anything is read or written.
+fn check_paths(args: &RunArgs) -> Result<(), Failure> {
+    let mut inputs: Vec<&Path> = vec![&args.file];
+    inputs.extend(args.agent.memory_in.as_deref());
+    let outputs: Vec<(&str, &Path)> = [
+        ("--trace", args.trace.as_deref()),
+        ("--memory-out", args.memory_out.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(f, p)| p.map(|p| (f, p)))
+    .collect();
+    prepare::check_outputs(&inputs, &outputs)
 }
 
 /// `--stage NAME...`: the named stages in scenario order; an unknown name is a usage error.
@@ -101,9 +117,14 @@ pub fn play(
     };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
+    // Ctrl-C and SIGTERM (`kill`, `timeout`, a service stopping) both stop the run between
+    // executions, and end any wait for a robot at once, so that the memory is saved.
     // A second handler cannot be installed (e.g. in tests running several runs); the run then
     // simply cannot be interrupted between executions, which changes nothing else.
-    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    let _ = ctrlc::set_handler(move || {
+        flag.store(true, std::sync::atomic::Ordering::SeqCst);
+        crate::yarp::interrupt();
+    });
     let options = RunOptions {
         candidates: true,
         stop: Some(stop),
@@ -135,18 +156,18 @@ pub fn play(
     drop(out);
     // Whatever happened, what was learned is saved first.
     let mut failures: Vec<miette::Report> = Vec::new();
-    if let Some(path) = &args.memory_out
-        && let Err(e) = prepare::write_memory(path, agent.memory())
-    {
-        // What was learned is not lost: it goes to a file that can be written.
-        let fallback = std::env::temp_dir().join(format!("dps-memory-{}.json", std::process::id()));
-        if prepare::write_memory(&fallback, agent.memory()).is_ok() {
-            eprintln!(
-                "note: the memory was saved to `{}` instead",
-                fallback.display()
-            );
+    if let Some(path) = &args.memory_out {
+        let fingerprint = prepare::fingerprint(env.body().spec(), agent);
+        if let Err(e) = prepare::write_memory(path, agent.memory(), &fingerprint) {
+            // What was learned is not lost: it goes to a new file of its own that can be written.
+            if let Ok(fallback) = prepare::write_memory_fallback(agent.memory(), &fingerprint) {
+                eprintln!(
+                    "note: the memory was saved to `{}` instead",
+                    fallback.display()
+                );
+            }
+            failures.push(miette::Report::new(*e));
         }
-        failures.push(miette::Report::new(*e));
     }
     if let Some(e) = trace_error {
         failures.push(e.into());

@@ -19,3 +19,22 @@ pub use client::{RpcClient, Subscriber, Timeouts};
 pub use error::YarpError;
 pub use name::{Contact, NameServer};
 pub use server::{Handler, Port};
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set when the user interrupts dps (Ctrl-C, SIGTERM): every wait for a port ends soon after,
+/// as "interrupted" rather than running on to its timeout.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Make every wait for a port end (called from the Ctrl-C / SIGTERM handler).
+pub fn interrupt() {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+}
+
+/// Whether [`interrupt`] was called.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
+/// How often a long wait looks whether it was interrupted.
+pub(crate) const INTERRUPT_POLL: std::time::Duration = std::time::Duration::from_millis(100);

@@ -1,0 +1,295 @@
+//! The memory file: a saved [`Memory`] with a fingerprint of what it depends on.
+//!
+//! A memory is only meaningful for the body and the bootstrap schemas it was learned with: a
+//! memory learned in a 10 × 10 world names cells a 5 × 5 world does not have, and its
+//! bootstrap schemas replace the scenario's. So `--memory-out` writes, next to the memory's own
+//! keys, a `fingerprint` key: the body spec (actions and their parameters, sensor ranges) and
+//! the bootstrap schemas. `--memory-in` refuses a memory whose fingerprint differs from the
+//! scenario's, saying what differs, unless the user accepts it explicitly; every memory is
+//! validated (its version, and every schema's action against the body) before it is used.
+//! The envelope lives here, so that the agent's own format (`agent::memory`) knows nothing of it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::agent::Memory;
+use crate::agent::config::BootstrapSchema;
+use crate::agent::schema::Term;
+use crate::body::{ActionCall, ActionSpec, BodySpec, ParamKind, PropRange};
+
+/// The only memory format version there is.
+pub const MEMORY_VERSION: u64 = 1;
+
+/// The top-level key the fingerprint is saved under, next to the memory's own keys.
+pub const FINGERPRINT_KEY: &str = "fingerprint";
+
+/// Memory files longer than this are refused unread (a long run's memory is tens of MB).
+pub const MAX_MEMORY_BYTES: u64 = 512 * 1024 * 1024;
+
+/// At most this many differences are listed in a mismatch diagnostic.
+const MAX_DIFFERENCES: usize = 10;
+
+/// What a memory depends on: the body it was learned with and the schemas it started from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Fingerprint {
+    pub actions: Vec<ActionSpec>,
+    pub ranges: Vec<PropRange>,
+    pub bootstrap: Vec<BootstrapSchema>,
+}
+
+impl Fingerprint {
+    pub fn new(spec: &BodySpec, bootstrap: &[BootstrapSchema]) -> Fingerprint {
+        let mut f = Fingerprint {
+            actions: spec.actions.clone(),
+            ranges: spec.ranges.clone(),
+            bootstrap: bootstrap.to_vec(),
+        };
+        f.ranges
+            .sort_by(|a, b| (&a.sensor, &a.prop).cmp(&(&b.sensor, &b.prop)));
+        // Compared as saved: numbers go through the same JSON text both ways.
+        serde_json::to_string(&f)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or(f)
+    }
+
+    /// What differs between this (a memory's) and `scenario`'s, in words; empty when nothing.
+    pub fn differences(&self, scenario: &Fingerprint) -> Vec<String> {
+        let mut out = Vec::new();
+        for a in &self.actions {
+            match scenario.actions.iter().find(|b| b.name == a.name) {
+                None => out.push(format!(
+                    "the memory's body has the action `{}`, the scenario's has not",
+                    a.name
+                )),
+                Some(b) if b != a => out.push(format!(
+                    "the action `{}` is `{}` in the memory but `{}` in the scenario",
+                    a.name,
+                    signature(a),
+                    signature(b)
+                )),
+                Some(_) => {}
+            }
+        }
+        for b in &scenario.actions {
+            if !self.actions.iter().any(|a| a.name == b.name) {
+                out.push(format!(
+                    "the scenario's body has the action `{}`, the memory's has not",
+                    b.name
+                ));
+            }
+        }
+        let key = |r: &PropRange| format!("{}.{}", r.sensor, r.prop);
+        for r in &self.ranges {
+            match scenario.ranges.iter().find(|s| key(s) == key(r)) {
+                None => out.push(format!(
+                    "`{}` has a range ({} to {}) in the memory, none in the scenario",
+                    key(r),
+                    r.min,
+                    r.max
+                )),
+                Some(s) if s != r => out.push(format!(
+                    "`{}` ranges from {} to {} in the memory but from {} to {} in the scenario",
+                    key(r),
+                    r.min,
+                    r.max,
+                    s.min,
+                    s.max
+                )),
+                Some(_) => {}
+            }
+        }
+        for s in &scenario.ranges {
+            if !self.ranges.iter().any(|r| key(r) == key(s)) {
+                out.push(format!(
+                    "`{}` has a range ({} to {}) in the scenario, none in the memory",
+                    key(s),
+                    s.min,
+                    s.max
+                ));
+            }
+        }
+        if self.bootstrap != scenario.bootstrap {
+            let only = |a: &[BootstrapSchema], b: &[BootstrapSchema]| -> Vec<String> {
+                a.iter()
+                    .filter(|x| !b.contains(x))
+                    .map(|x| format!("`{}`", x.action))
+                    .collect()
+            };
+            let mine = only(&self.bootstrap, &scenario.bootstrap);
+            let theirs = only(&scenario.bootstrap, &self.bootstrap);
+            let list = |v: &[String]| {
+                let shown: Vec<&str> = v.iter().take(5).map(String::as_str).collect();
+                let more = v.len().saturating_sub(5);
+                if more > 0 {
+                    format!("{} and {more} more", shown.join(", "))
+                } else {
+                    shown.join(", ")
+                }
+            };
+            if mine.is_empty() && theirs.is_empty() {
+                out.push("the bootstrap schemas are the same but in another order, or expect other outcomes".into());
+            } else {
+                if !mine.is_empty() {
+                    out.push(format!(
+                        "bootstrap schemas only in the memory: {}",
+                        list(&mine)
+                    ));
+                }
+                if !theirs.is_empty() {
+                    out.push(format!(
+                        "bootstrap schemas only in the scenario: {}",
+                        list(&theirs)
+                    ));
+                }
+            }
+        }
+        if out.len() > MAX_DIFFERENCES {
+            let more = out.len() - MAX_DIFFERENCES;
+            out.truncate(MAX_DIFFERENCES);
+            out.push(format!("and {more} more differences"));
+        }
+        out
+    }
+}
+
+/// `reach(x: a whole number from 0 to 4, …)`, for messages.
+fn signature(a: &ActionSpec) -> String {
+    let params: Vec<String> = a
+        .params
+        .iter()
+        .map(|p| format!("{}: {}", p.name, p.kind.describe()))
+        .collect();
+    format!("{}({})", a.name, params.join(", "))
+}
+
+/// The memory file's text: the memory's own JSON with the fingerprint added.
+pub fn to_json(memory: &Memory, fingerprint: &Fingerprint) -> Result<String, serde_json::Error> {
+    let mut value = serde_json::to_value(memory)?;
+    if let serde_json::Value::Object(map) = &mut value {
+        map.insert(
+            FINGERPRINT_KEY.to_string(),
+            serde_json::to_value(fingerprint)?,
+        );
+    }
+    let mut text = serde_json::to_string_pretty(&value)?;
+    text.push('\n');
+    Ok(text)
+}
+
+/// Why a memory file's text is not a memory that can be used.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoadError {
+    /// Not JSON, or not the shape of a memory (where: line and column, 1-based).
+    Format {
+        reason: String,
+        line: usize,
+        column: usize,
+    },
+    /// A version other than [`MEMORY_VERSION`] (as written in the file).
+    Version { found: String },
+    /// A schema that the memory's own body could not have learned (or that this one cannot do).
+    Invalid { reason: String },
+}
+
+/// A memory file read: the memory and the fingerprint saved with it (`None` for a file written
+/// before fingerprints were saved).
+#[derive(Debug)]
+pub struct Loaded {
+    pub memory: Memory,
+    pub fingerprint: Option<Fingerprint>,
+}
+
+/// Read a memory file's text: JSON, version 1, the fingerprint taken out before the memory is
+/// deserialised.
+pub fn parse(text: &str) -> Result<Loaded, LoadError> {
+    let format = |e: serde_json::Error| LoadError::Format {
+        reason: e.to_string(),
+        line: e.line(),
+        column: e.column(),
+    };
+    let mut value: serde_json::Value = serde_json::from_str(text).map_err(format)?;
+    let Some(map) = value.as_object_mut() else {
+        return Err(LoadError::Format {
+            reason: "a memory is a JSON object".into(),
+            line: 1,
+            column: 1,
+        });
+    };
+    match map.get("version") {
+        Some(v) if v.as_u64() == Some(MEMORY_VERSION) => {}
+        Some(v) => {
+            return Err(LoadError::Version {
+                found: v.to_string(),
+            });
+        }
+        None => {
+            return Err(LoadError::Format {
+                reason: "it has no `version`".into(),
+                line: 1,
+                column: 1,
+            });
+        }
+    }
+    let fingerprint = match map.remove(FINGERPRINT_KEY) {
+        Some(f) => Some(serde_json::from_value(f).map_err(|e| LoadError::Format {
+            reason: format!("its `{FINGERPRINT_KEY}` is not one dps writes: {e}"),
+            line: 1,
+            column: 1,
+        })?),
+        None => None,
+    };
+    // serde_json gives no position inside a `Value`; the message names the field.
+    let memory: Memory = serde_json::from_value(value).map_err(|e| LoadError::Format {
+        reason: e.to_string(),
+        line: 1,
+        column: 1,
+    })?;
+    Ok(Loaded {
+        memory,
+        fingerprint,
+    })
+}
+
+/// Every schema's action must be one `spec` has, with the right number of arguments, each
+/// constant argument of the parameter's kind and in its range.
+pub fn validate(memory: &Memory, spec: &BodySpec) -> Result<(), LoadError> {
+    for (i, s) in memory.schemas().iter().enumerate() {
+        let invalid = |why: String| LoadError::Invalid {
+            reason: format!("schema {i} (`{}`): {why}", s.action.name),
+        };
+        let Some(action) = spec.action(&s.action.name) else {
+            return Err(invalid("the body has no such action".into()));
+        };
+        if action.params.len() != s.action.args.len() {
+            return Err(invalid(format!(
+                "it has {} arguments, the action takes {}",
+                s.action.args.len(),
+                action.params.len()
+            )));
+        }
+        for (t, p) in s.action.args.iter().zip(&action.params) {
+            if let Term::Val(v) = t {
+                let one = BodySpec {
+                    actions: vec![ActionSpec {
+                        name: action.name.clone(),
+                        params: vec![p.clone()],
+                    }],
+                    ranges: Vec::new(),
+                };
+                let call = ActionCall {
+                    name: action.name.clone(),
+                    args: vec![v.clone()],
+                };
+                crate::world::check_call(&one, &call).map_err(|e| invalid(e.message))?;
+            } else if !matches!(p.kind, ParamKind::Int { .. } | ParamKind::Float { .. })
+                && matches!(t, Term::Var { offset, .. } if *offset != 0)
+            {
+                return Err(invalid(format!(
+                    "`{}` is not a number, so it cannot be offset",
+                    p.name
+                )));
+            }
+        }
+    }
+    Ok(())
+}
