@@ -153,3 +153,46 @@ fn bidirectional_controls_are_refused_and_never_echoed_raw() {
         }
     }
 }
+
+// ---- item 9: many diagnostics ----
+
+#[test]
+fn ten_thousand_problems_print_the_first_fifty_and_say_how_many_more() {
+    let dir = folder("many");
+    let f = dir.join("a.dps");
+    let mut text = String::from("dps 1\ngrid 3 x 3\n");
+    for i in 0..10_000 {
+        text.push_str(&format!("object o{i} {{ colour: red, at: (1, 1) }}\n"));
+    }
+    std::fs::write(&f, &text).unwrap();
+    let (code, _, err) = dps(&["--error-format", "plain", "check", s(&f)]);
+    assert_eq!(code, 1);
+    assert_eq!(
+        err.matches("dps::check::unknown_property").count(),
+        50,
+        "{err}"
+    );
+    assert!(
+        err.contains("and 9950 more problems (10000 in all"),
+        "{err}"
+    );
+    // the last one shown points at its own line, found without rescanning the file
+    assert!(err.contains("a.dps:52:"), "{err}");
+    let (_, _, json) = dps(&["--error-format", "json", "check", s(&f)]);
+    let lines: Vec<serde_json::Value> = json
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    assert_eq!(lines.len(), 51);
+    assert_eq!(lines[50]["code"], "dps::more");
+    assert_eq!(lines[50]["more"], 9950);
+    let (_, _, all) = dps(&[
+        "--max-diagnostics",
+        "0",
+        "--error-format",
+        "json",
+        "check",
+        s(&f),
+    ]);
+    assert_eq!(all.lines().count(), 10_000);
+}

@@ -22,9 +22,16 @@ pub struct Cli {
     /// How diagnostics are printed.
     #[arg(long, global = true, value_enum, default_value_t = ErrorFormat::Human)]
     pub error_format: ErrorFormat,
+    /// Print at most this many diagnostics (then say how many more there are); 0: all.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_MAX_DIAGNOSTICS)]
+    pub max_diagnostics: usize,
     #[command(subcommand)]
     pub command: Command,
 }
+
+/// How many diagnostics are printed unless `--max-diagnostics` says otherwise: enough to fix
+/// a file from, few enough that 10^5 problems do not flood the terminal.
+pub const DEFAULT_MAX_DIAGNOSTICS: usize = 50;
 
 /// `human`: rendered with source snippets; `plain`: the same without colour; `json`: one JSON
 /// object per diagnostic, for editors.
@@ -200,6 +207,7 @@ pub fn main() -> i32 {
         }
     };
     let format = cli.error_format;
+    let max = cli.max_diagnostics;
     std::panic::set_hook(Box::new(|_| {}));
     let outcome = std::panic::catch_unwind(|| dispatch(cli));
     match outcome {
@@ -209,7 +217,7 @@ pub fn main() -> i32 {
             2
         }
         Ok(Err(Failure::Diagnostics(reports))) => {
-            report(&reports, format);
+            report_at_most(&reports, format, max);
             1
         }
         Err(panic) => {
@@ -243,10 +251,34 @@ fn dispatch(cli: Cli) -> CmdResult {
 
 /// Print diagnostics to stderr in the chosen format.
 pub fn report(reports: &[miette::Report], format: ErrorFormat) {
-    use std::io::IsTerminal;
-    for r in reports {
-        let text = render(r.as_ref(), format, std::io::stderr().is_terminal(), 100);
-        eprint!("{text}");
+    report_at_most(reports, format, 0);
+}
+
+/// Print the first `max` diagnostics (all when `max` is 0), then how many were left out: as a
+/// line of text, or in JSON as one more object with the code `dps::more`.
+pub fn report_at_most(reports: &[miette::Report], format: ErrorFormat, max: usize) {
+    use std::io::{IsTerminal, Write};
+    let shown = if max == 0 { reports.len() } else { max };
+    let colour = std::io::stderr().is_terminal();
+    let mut err = std::io::stderr().lock();
+    for r in reports.iter().take(shown) {
+        let _ = write!(err, "{}", render(r.as_ref(), format, colour, 100));
+    }
+    let more = reports.len().saturating_sub(shown);
+    if more > 0 {
+        let text = format!(
+            "and {more} more problem{} ({} in all; `--max-diagnostics 0` prints every one)",
+            if more == 1 { "" } else { "s" },
+            reports.len()
+        );
+        let _ = match format {
+            ErrorFormat::Json => writeln!(
+                err,
+                "{}",
+                serde_json::json!({"code": "dps::more", "severity": "advice", "message": text, "more": more})
+            ),
+            _ => writeln!(err, "{text}"),
+        };
     }
 }
 

@@ -6,7 +6,7 @@
 use std::fmt;
 use std::sync::Arc;
 
-use miette::{LabeledSpan, NamedSource, SourceSpan};
+use miette::{LabeledSpan, SourceSpan};
 
 use super::source::{Sources, Span};
 
@@ -21,7 +21,58 @@ pub struct Problem {
     /// Further problems that explain this one (e.g. the other rule of a conflict when it is in
     /// another file, or each step of an import cycle).
     pub related: Vec<Problem>,
-    source: Option<NamedSource<Arc<String>>>,
+    source: Option<IndexedSource>,
+}
+
+/// A file's text with its line index, as miette reads it: only the lines around a span are
+/// looked at (miette's own `str` source scans from the start of the file for each span).
+#[derive(Debug, Clone)]
+struct IndexedSource {
+    name: String,
+    text: Arc<String>,
+    line_starts: Arc<Vec<usize>>,
+}
+
+impl IndexedSource {
+    /// The line (0-based) that holds byte `at`.
+    fn line_of(&self, at: usize) -> usize {
+        self.line_starts
+            .partition_point(|&s| s <= at)
+            .saturating_sub(1)
+    }
+}
+
+impl miette::SourceCode for IndexedSource {
+    fn read_span<'a>(
+        &'a self,
+        span: &SourceSpan,
+        before: usize,
+        after: usize,
+    ) -> Result<Box<dyn miette::SpanContents<'a> + 'a>, miette::MietteError> {
+        let end = span.offset() + span.len();
+        if end > self.text.len() {
+            return Err(miette::MietteError::OutOfBounds);
+        }
+        let first = self.line_of(span.offset()).saturating_sub(before);
+        let last = self.line_of(end.saturating_sub(1).max(span.offset())) + after + 1;
+        let from = self.line_starts.get(first).copied().unwrap_or(0);
+        let to = self
+            .line_starts
+            .get(last + 1)
+            .copied()
+            .unwrap_or(self.text.len());
+        let window = self.text.get(from..to).unwrap_or("");
+        let inner = SourceSpan::from((span.offset() - from, span.len()));
+        let got = <str as miette::SourceCode>::read_span(window, &inner, before, after)?;
+        Ok(Box::new(miette::MietteSpanContents::new_named(
+            self.name.clone(),
+            got.data(),
+            SourceSpan::from((got.span().offset() + from, got.span().len())),
+            got.line() + first,
+            got.column(),
+            got.line_count() + first,
+        )))
+    }
 }
 
 impl Problem {
@@ -80,12 +131,21 @@ impl Problem {
                                 sp.end = sp.end.saturating_sub(start).min(text.len());
                             }
                         }
-                        NamedSource::new(
-                            format!("{} (line {line}, excerpt)", file.name),
-                            Arc::new(text),
-                        )
+                        IndexedSource {
+                            name: format!("{} (line {line}, excerpt)", file.name),
+                            line_starts: Arc::new(
+                                std::iter::once(0)
+                                    .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+                                    .collect(),
+                            ),
+                            text: Arc::new(text),
+                        }
                     }
-                    None => NamedSource::new(file.name.clone(), file.text.clone()),
+                    None => IndexedSource {
+                        name: file.name.clone(),
+                        text: file.text.clone(),
+                        line_starts: file.line_starts.clone(),
+                    },
                 });
             }
             let (same, other): (Vec<_>, Vec<_>) = self
@@ -157,7 +217,7 @@ impl miette::Diagnostic for Problem {
     }
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
         self.source.as_ref()?;
-        let len = self.source.as_ref().map(|s| s.inner().len()).unwrap_or(0);
+        let len = self.source.as_ref().map(|s| s.text.len()).unwrap_or(0);
         Some(Box::new(self.labels.iter().map(move |(span, label)| {
             let start = span.start.min(len);
             let end = span.end.clamp(start, len);

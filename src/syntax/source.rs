@@ -46,6 +46,9 @@ pub struct SourceFile {
     /// Where bidirectional control characters were (byte offset, the character), to be
     /// reported: they can make a line display differently from what it is ("Trojan Source").
     pub bidi: Vec<(usize, char)>,
+    /// The byte offset where each line starts, so that a diagnostic finds its line without
+    /// scanning the file from the start (thousands of diagnostics would be quadratic).
+    pub line_starts: Arc<Vec<usize>>,
 }
 
 /// The byte-order mark some editors put at the start of a UTF-8 file.
@@ -88,10 +91,14 @@ impl Sources {
         if !bidi.is_empty() {
             text = defuse_bidi(&text).into_owned();
         }
+        let line_starts = std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
         self.files.push(SourceFile {
             name: defuse_bidi(&name.into()).into_owned(),
             text: Arc::new(text),
             bidi,
+            line_starts: Arc::new(line_starts),
         });
         FileId(self.files.len() - 1)
     }
