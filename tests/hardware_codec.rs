@@ -248,3 +248,17 @@ fn ports_under_a_prefix() {
         "/sandbox/Sensors:o"
     );
 }
+
+#[test]
+fn a_perception_of_too_many_observations_is_refused_with_its_count() {
+    let one = "(observation name o Self_flag 0 x 1 y 2) ";
+    let at_cap = Bottle::parse(&one.repeat(codec::MAX_OBSERVATIONS)).unwrap();
+    assert_eq!(
+        codec::parse_perceptions(&at_cap).unwrap().len(),
+        codec::MAX_OBSERVATIONS
+    );
+    let flood = Bottle::parse(&one.repeat(60_000)).unwrap();
+    let err = codec::parse_perceptions(&flood).unwrap_err();
+    assert!(err.contains("60000 observations"), "{err}");
+    assert!(err.contains("more than the 1000"), "{err}");
+}

@@ -94,3 +94,38 @@ fn yarp_text_forms() {
         vec![Value::Int(1), Value::Int(2)]
     );
 }
+
+#[test]
+fn the_open_scanner_follows_lists_strings_and_vocabs_across_pieces() {
+    use dps::yarp::bottle::OpenScanner;
+    let mut s = OpenScanner::default();
+    s.feed(b"take (1 (2");
+    assert!(s.is_open());
+    s.feed(b"\n) 3");
+    assert!(s.is_open());
+    s.feed(b")");
+    assert!(!s.is_open());
+    // brackets inside a string do not count, an escaped quote does not close it
+    s.feed(b" \"a ( \\\" b");
+    assert!(s.is_open());
+    s.feed(b"\"");
+    assert!(!s.is_open());
+    // a vocab or blob is open until it closes; `[` inside a word is a letter
+    s.feed(b" [ack");
+    assert!(s.is_open());
+    s.feed(b"] {1 2");
+    assert!(s.is_open());
+    s.feed(b"} a[b");
+    assert!(!s.is_open());
+}
+
+#[test]
+fn lists_nested_past_the_limit_are_refused_where_they_go_too_deep() {
+    let deep = format!("{}{}", "(".repeat(65), ")".repeat(65));
+    let err = Bottle::parse(&deep).unwrap_err();
+    assert_eq!(err.offset, 64, "{err}");
+    let ok = format!("{}{}", "(".repeat(64), ")".repeat(64));
+    assert!(Bottle::parse(&ok).is_ok());
+    // many lists side by side are not nesting
+    assert!(Bottle::parse(&"(a) ".repeat(1000)).is_ok());
+}

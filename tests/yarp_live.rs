@@ -11,6 +11,9 @@
 //! Without the `yarp-live` feature a missing server skips these tests (they say so and pass);
 //! with it, a missing server fails them.
 
+/// Our ports and client against hostile peers (issue 10).
+#[path = "live/faults.rs"]
+mod faults;
 /// The hardware bodies and `dps serve` over the same server.
 #[path = "live/hardware.rs"]
 mod hardware;

@@ -11,6 +11,21 @@ use crate::yarp::{Bottle, NameServer, RpcClient, Subscriber, Timeouts, YarpError
 use super::codec::{self, Verdict};
 use super::error::HardwareError;
 
+/// The longest dps spends throwing away messages that were waiting on a port before it sends a
+/// command or reads a perception; a port that streams without a pause cannot keep it longer.
+const DRAIN_BUDGET: Duration = Duration::from_millis(200);
+
+/// A message as quoted in a diagnostic: its start, when it is long.
+fn shorten(text: &str) -> String {
+    const SHOWN: usize = 300;
+    if text.chars().count() <= SHOWN {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(SHOWN).collect();
+        format!("{head} … ({} characters in all)", text.chars().count())
+    }
+}
+
 /// How to reach the robot, beyond what the profile says.
 #[derive(Clone, Debug)]
 pub struct HardwareOptions {
@@ -208,7 +223,7 @@ impl HardwareBody {
         match self.status.as_mut() {
             Some(status) => {
                 // the sandbox: the command goes one way, the outcome comes on the status port
-                status.drain()?;
+                status.drain(DRAIN_BUDGET)?;
                 self.commands.send(&cmd)?;
                 let deadline = Instant::now() + self.action_timeout;
                 loop {
@@ -270,20 +285,13 @@ impl HardwareBody {
             (PerceptionSource::Read { .. }, Some(sub)) => {
                 let port = sub.port().to_string();
                 if asks_for_perceptions(&self.profile) {
-                    sub.drain()?;
+                    sub.drain(DRAIN_BUDGET)?;
                     self.commands
                         .send(&Bottle(vec![crate::yarp::Value::str("sensors")]))?;
                     (port, sub.read(self.io_timeout)?)
                 } else {
                     // a streaming robot: the newest message already here, else the next one
-                    let mut newest = None;
-                    loop {
-                        match sub.read(Duration::from_millis(1)) {
-                            Ok(m) => newest = Some(m),
-                            Err(YarpError::Timeout { .. }) => break,
-                            Err(e) => return Err(e.into()),
-                        }
-                    }
+                    let (newest, _) = sub.newest(DRAIN_BUDGET)?;
                     let msg = match newest {
                         Some(m) => m,
                         None => sub.read(self.io_timeout)?,
@@ -303,7 +311,7 @@ impl HardwareBody {
             codec::parse_perceptions(&msg).map_err(|reason| HardwareError::BadPerception {
                 port,
                 reason,
-                message: msg.to_string(),
+                message: shorten(&msg.to_string()),
             })?;
         Ok(codec::observations(&self.profile, &raw))
     }

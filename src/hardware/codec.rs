@@ -111,8 +111,12 @@ pub struct RawObservation {
     pub fields: BTreeMap<String, body::Value>,
 }
 
+/// The most observations one perception may hold: no scene has more than a few dozen
+/// objects, and the agent's work per step grows with them (a robot flooding it would hang it).
+pub const MAX_OBSERVATIONS: usize = 1000;
+
 /// Read perception tokens: `observation name <n> Self_flag <0|1> <prop> <value> ...`,
-/// repeated, either flat or one nested list per observation.
+/// repeated, either flat or one nested list per observation; at most [`MAX_OBSERVATIONS`].
 pub fn parse_perceptions(b: &Bottle) -> Result<Vec<RawObservation>, String> {
     // flatten one level of lists that each hold one observation
     let mut tokens: Vec<Value> = Vec::new();
@@ -131,6 +135,15 @@ pub fn parse_perceptions(b: &Bottle) -> Result<Vec<RawObservation>, String> {
     while i < tokens.len() {
         if tokens[i].as_word().as_deref() != Some("observation") {
             return Err(format!("expected `observation`, found `{}`", tokens[i]));
+        }
+        if out.len() == MAX_OBSERVATIONS {
+            let total = tokens
+                .iter()
+                .filter(|t| t.as_word().as_deref() == Some("observation"))
+                .count();
+            return Err(format!(
+                "it holds {total} observations, more than the {MAX_OBSERVATIONS} a perception may have"
+            ));
         }
         i += 1;
         let mut obs = RawObservation {

@@ -154,6 +154,7 @@ impl Bottle {
         let mut p = TextParser {
             src: text.as_bytes(),
             pos: 0,
+            depth: 0,
         };
         let items = p.items(None)?;
         Ok(Bottle(items))
@@ -475,6 +476,8 @@ impl BinReader<'_> {
 struct TextParser<'a> {
     src: &'a [u8],
     pos: usize,
+    /// Lists open at `pos` (kept as the parser descends, so checking it costs nothing).
+    depth: usize,
 }
 
 impl TextParser<'_> {
@@ -519,11 +522,14 @@ impl TextParser<'_> {
         let start = self.pos;
         match self.src[self.pos] {
             b'(' => {
-                if self.nesting_too_deep() {
+                if self.depth >= MAX_DEPTH {
                     return Err(self.err(start, "lists nested too deeply"));
                 }
                 self.pos += 1;
-                Ok(Value::List(self.items(Some((b')', start)))?))
+                self.depth += 1;
+                let items = self.items(Some((b')', start)));
+                self.depth -= 1;
+                Ok(Value::List(items?))
             }
             b'"' => self.string(),
             b'[' => {
@@ -573,18 +579,6 @@ impl TextParser<'_> {
         }
     }
 
-    fn nesting_too_deep(&self) -> bool {
-        let mut depth = 0usize;
-        for &b in &self.src[..self.pos] {
-            match b {
-                b'(' => depth += 1,
-                b')' => depth = depth.saturating_sub(1),
-                _ => {}
-            }
-        }
-        depth >= MAX_DEPTH
-    }
-
     fn string(&mut self) -> Result<Value, BottleError> {
         let start = self.pos;
         self.pos += 1;
@@ -618,6 +612,58 @@ impl TextParser<'_> {
         String::from_utf8(bytes)
             .map(Value::Str)
             .map_err(|_| self.err(start, "a string is not valid UTF-8"))
+    }
+}
+
+/// Whether text read so far leaves a list, string, vocab or blob open, so that a Bottle split
+/// over several lines goes on: fed each new piece once, it never rescans what it has seen
+/// (a reader that re-parsed the whole message at each line would be quadratic).
+#[derive(Clone, Debug, Default)]
+pub struct OpenScanner {
+    depth: usize,
+    in_string: bool,
+    escape: bool,
+    /// Inside `[…]` or `{…}`: the closing byte.
+    closer: Option<u8>,
+    /// Inside a bare word (where `[` and `{` are ordinary characters).
+    in_word: bool,
+}
+
+impl OpenScanner {
+    pub fn feed(&mut self, text: &[u8]) {
+        for &b in text {
+            if self.in_string {
+                if self.escape {
+                    self.escape = false;
+                } else if b == b'\\' {
+                    self.escape = true;
+                } else if b == b'"' {
+                    self.in_string = false;
+                }
+                continue;
+            }
+            if let Some(c) = self.closer {
+                if b == c {
+                    self.closer = None;
+                }
+                continue;
+            }
+            let boundary = matches!(b, b' ' | b'\t' | b'\n' | b'\r' | b',' | b'(' | b')' | b'"');
+            match b {
+                b'"' => self.in_string = true,
+                b'(' => self.depth += 1,
+                b')' => self.depth = self.depth.saturating_sub(1),
+                b'[' if !self.in_word => self.closer = Some(b']'),
+                b'{' if !self.in_word => self.closer = Some(b'}'),
+                _ => {}
+            }
+            self.in_word = !boundary && self.closer.is_none();
+        }
+    }
+
+    /// True while the text cannot be a whole Bottle yet.
+    pub fn is_open(&self) -> bool {
+        self.depth > 0 || self.in_string || self.closer.is_some()
     }
 }
 

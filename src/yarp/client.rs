@@ -7,7 +7,7 @@
 
 use std::time::{Duration, Instant};
 
-use super::bottle::Bottle;
+use super::bottle::{Bottle, OpenScanner};
 use super::error::YarpError;
 use super::name::{Contact, NameServer};
 use super::wire::{LineConn, ReadFail};
@@ -61,12 +61,40 @@ fn read_fail(port: &str, request: &str, timeout: Duration, during: &str, f: Read
             port: port.into(),
             during: during.into(),
         },
+        ReadFail::TooLong => YarpError::Garbage {
+            port: port.into(),
+            reply: format!("(a line of more than {} bytes)", super::wire::MAX_LINE),
+            reason: format!("{during}: a line that never ends"),
+        },
         ReadFail::Io(e) => YarpError::Disconnected {
             port: port.into(),
             during: format!("{during} ({e})"),
         },
     }
 }
+
+/// `conn.read_line(deadline)`, in slices, ending early as [`ReadFail::Timeout`] with
+/// `interrupted` true when the user interrupts dps.
+fn read_line_interruptible(
+    conn: &mut LineConn,
+    deadline: Instant,
+) -> Result<String, (ReadFail, bool)> {
+    loop {
+        if super::interrupted() {
+            return Err((ReadFail::Timeout, true));
+        }
+        let slice = deadline.min(Instant::now() + super::INTERRUPT_POLL);
+        match conn.read_line(slice) {
+            Err(ReadFail::Timeout) if Instant::now() < deadline => continue,
+            r => return r.map_err(|f| (f, false)),
+        }
+    }
+}
+
+/// The longest reply or streamed message accepted, over all its lines.
+pub const MAX_MESSAGE_TEXT: usize = 16 << 20;
+/// The most lines one reply or streamed message may have.
+pub const MAX_MESSAGE_LINES: usize = 10_000;
 
 fn expect_welcome(conn: &mut LineConn, port: &str, t: &Timeouts) -> Result<(), YarpError> {
     let deadline = Instant::now() + t.connect;
@@ -195,23 +223,39 @@ impl RpcClient {
             })?;
         let deadline = Instant::now() + timeout;
         let mut lines = Vec::new();
+        let mut bytes = 0usize;
         loop {
-            match conn.read_line(deadline) {
+            match read_line_interruptible(conn, deadline) {
                 Ok(line) if line == "<ACK>" => break,
                 Ok(line) => {
+                    bytes += line.len();
                     lines.push(line);
-                    if lines.len() > 10_000 {
+                    if lines.len() > MAX_MESSAGE_LINES || bytes > MAX_MESSAGE_TEXT {
+                        if let Some(c) = self.conn.take() {
+                            c.shutdown();
+                        }
                         return Err(YarpError::Garbage {
                             port,
-                            reply: lines[..3].join(" / "),
+                            reply: lines
+                                .iter()
+                                .take(3)
+                                .map(|l| l.chars().take(200).collect::<String>())
+                                .collect::<Vec<_>>()
+                                .join(" / "),
                             reason: "the reply never ends".into(),
                         });
                     }
                 }
-                Err(f) => {
+                Err((f, interrupted)) => {
                     // the connection is in an unknown state now: start afresh next time
                     if let Some(c) = self.conn.take() {
                         c.shutdown();
+                    }
+                    if interrupted {
+                        return Err(YarpError::Interrupted {
+                            port,
+                            what: format!("the reply to `{text}`"),
+                        });
                     }
                     return Err(read_fail(
                         &port,
@@ -240,7 +284,12 @@ pub struct Subscriber {
     port: String,
     conn: LineConn,
     in_message: bool,
-    body: Vec<String>,
+    /// The first line seen outside a message, if any: garbage, reported as such on a timeout.
+    stray: Option<String>,
+    body: String,
+    body_lines: usize,
+    /// Whether the message read so far leaves a list or string open (followed line by line).
+    open: OpenScanner,
 }
 
 impl Subscriber {
@@ -262,7 +311,10 @@ impl Subscriber {
             port: port.into(),
             conn,
             in_message: false,
-            body: Vec::new(),
+            stray: None,
+            body: String::new(),
+            body_lines: 0,
+            open: OpenScanner::default(),
         })
     }
 
@@ -274,42 +326,88 @@ impl Subscriber {
     pub fn read(&mut self, timeout: Duration) -> Result<Bottle, YarpError> {
         let deadline = Instant::now() + timeout;
         let port = self.port.clone();
-        let fail = |f| read_fail(&port, "(a streamed message)", timeout, "while streaming", f);
         loop {
             // the state lives in `self`, so a timeout in the middle of a message loses nothing
-            let line = self.conn.read_line(deadline).map_err(fail)?;
+            let line = match read_line_interruptible(&mut self.conn, deadline) {
+                Ok(l) => l,
+                Err((_, true)) => {
+                    return Err(YarpError::Interrupted {
+                        port,
+                        what: "a message".into(),
+                    });
+                }
+                // what came instead of messages is garbage, not silence
+                Err((ReadFail::Timeout, false)) if self.stray.is_some() => {
+                    return Err(YarpError::Garbage {
+                        port,
+                        reply: self.stray.take().unwrap_or_default(),
+                        reason: "it is not a YARP message (a `d` line, then a Bottle)".into(),
+                    });
+                }
+                Err((f, false)) => {
+                    return Err(read_fail(
+                        &port,
+                        "(a streamed message)",
+                        timeout,
+                        "while streaming",
+                        f,
+                    ));
+                }
+            };
             if !self.in_message {
                 // a message is a `d`/`D` line (maybe with an envelope after it), then the Bottle
                 self.in_message = line.starts_with('d') || line.starts_with('D');
+                if !self.in_message && self.stray.is_none() && !line.trim().is_empty() {
+                    self.stray = Some(line.chars().take(200).collect());
+                }
                 continue;
             }
-            self.body.push(line);
-            let text = self.body.join("\n");
-            // a Bottle may go on over several lines while a list or string is open
-            match Bottle::parse(&text) {
-                Err(e) if e.reason.starts_with("unclosed") && self.body.len() < 1000 => continue,
-                parsed => {
-                    self.in_message = false;
-                    self.body.clear();
-                    return parsed.map_err(|e| YarpError::Garbage {
-                        port: self.port.clone(),
-                        reply: text.clone(),
-                        reason: e.to_string(),
-                    });
-                }
+            self.stray = None;
+            if self.body_lines > 0 {
+                self.body.push('\n');
+                self.open.feed(b"\n");
             }
+            self.body.push_str(&line);
+            self.open.feed(line.as_bytes());
+            self.body_lines += 1;
+            // a Bottle may go on over several lines while a list or string is open
+            if self.open.is_open() && self.body_lines < 1000 && self.body.len() < MAX_MESSAGE_TEXT {
+                continue;
+            }
+            let text = std::mem::take(&mut self.body);
+            self.in_message = false;
+            self.body_lines = 0;
+            self.open = OpenScanner::default();
+            return Bottle::parse(&text).map_err(|e| YarpError::Garbage {
+                port: self.port.clone(),
+                reply: text.chars().take(200).collect(),
+                reason: e.to_string(),
+            });
         }
     }
 
-    /// Throw away every message already waiting, so that the next read is a fresh one.
-    pub fn drain(&mut self) -> Result<usize, YarpError> {
+    /// Throw away every message already waiting, so that the next read is a fresh one; a port
+    /// that never pauses is drained for at most `within`.
+    pub fn drain(&mut self, within: Duration) -> Result<usize, YarpError> {
+        Ok(self.newest(within)?.1)
+    }
+
+    /// The newest message already waiting (and how many were waiting), reading for at most
+    /// `within`: a port that streams without a pause cannot keep the caller here.
+    pub fn newest(&mut self, within: Duration) -> Result<(Option<Bottle>, usize), YarpError> {
+        let deadline = Instant::now() + within;
+        let mut newest = None;
         let mut n = 0;
-        loop {
+        while Instant::now() < deadline {
             match self.read(Duration::from_millis(1)) {
-                Ok(_) => n += 1,
-                Err(YarpError::Timeout { .. }) => return Ok(n),
+                Ok(m) => {
+                    newest = Some(m);
+                    n += 1;
+                }
+                Err(YarpError::Timeout { .. }) => break,
                 Err(e) => return Err(e),
             }
         }
+        Ok((newest, n))
     }
 }

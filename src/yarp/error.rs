@@ -57,6 +57,13 @@ pub enum YarpError {
         reason: String,
     },
 
+    #[error("interrupted while waiting on `{port}` for {what}")]
+    #[diagnostic(
+        code(dps::yarp::interrupted),
+        help("the robot may still be carrying the command out; what was learned is saved")
+    )]
+    Interrupted { port: String, what: String },
+
     #[error("port `{port}` sent no reply to `{request}` within {}", secs(timeout))]
     #[diagnostic(
         code(dps::yarp::timeout),

@@ -17,7 +17,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::bottle::{Bottle, Value};
+use super::bottle::{Bottle, OpenScanner, Value};
 use super::error::{YarpError, check_port_name};
 use super::name::NameServer;
 use super::wire::{LineConn, ReadFail};
@@ -31,6 +31,21 @@ const READER_WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 /// The largest binary message accepted; bigger ones are taken for garbage.
 const MAX_MESSAGE: usize = 16 << 20;
 
+/// The longest text Bottle accepted (over all its lines), and the most lines it may span.
+const MAX_TEXT_MESSAGE: usize = 16 << 20;
+const MAX_TEXT_LINES: usize = 1000;
+
+/// The most connections one port serves at once; more are closed as soon as they are accepted.
+pub const MAX_CONNECTIONS: usize = 128;
+
+/// How long a new connection may take to say who it is (carrier header and name), and a
+/// message to arrive whole once it has begun.
+pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// How long an established connection may stay silent between messages before it is closed
+/// (dps's own client reconnects when it finds a connection closed).
+pub const IDLE_TIMEOUT: Duration = Duration::from_secs(15 * 60);
+
 /// A port we own, registered with the name server until it is closed or dropped.
 pub struct Port {
     shared: Arc<Shared>,
@@ -43,11 +58,21 @@ struct Shared {
     handler: Option<Handler>,
     stop: AtomicBool,
     ns: NameServer,
-    /// Streams that receive what [`Port::write`] writes, by the name of who reads them.
-    readers: Mutex<Vec<(String, TcpStream)>>,
+    /// Streams that receive what [`Port::write`] writes: (connection id, who reads, stream).
+    readers: Mutex<Vec<(u64, String, TcpStream)>>,
     /// Every connection still open, so that closing the port closes them too.
     conns: Mutex<BTreeMap<u64, TcpStream>>,
     next_conn: AtomicU64,
+    /// Where this port listens (it never connects to itself).
+    addr: SocketAddr,
+    /// This, for the threads a connection starts.
+    me: std::sync::Weak<Shared>,
+}
+
+impl Shared {
+    fn me(&self) -> std::sync::Weak<Shared> {
+        self.me.clone()
+    }
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -76,7 +101,7 @@ impl Port {
             .map_err(|e| serve_err(e.to_string()))?;
         // a stale registration from a crashed run would hide ours
         ns.register(name, host, addr.port())?;
-        let shared = Arc::new(Shared {
+        let shared = Arc::new_cyclic(|me| Shared {
             name: name.into(),
             handler,
             stop: AtomicBool::new(false),
@@ -84,6 +109,8 @@ impl Port {
             readers: Mutex::new(Vec::new()),
             conns: Mutex::new(BTreeMap::new()),
             next_conn: AtomicU64::new(0),
+            addr,
+            me: me.clone(),
         });
         let s = shared.clone();
         let accept = std::thread::Builder::new()
@@ -114,7 +141,13 @@ impl Port {
     pub fn write(&self, msg: &Bottle) {
         let text = format!("D\r\n{msg}\r\n");
         let mut readers = lock(&self.shared.readers);
-        readers.retain_mut(|(_, r)| r.write_all(text.as_bytes()).and_then(|_| r.flush()).is_ok());
+        readers.retain_mut(|(_, _, r)| {
+            let ok = r.write_all(text.as_bytes()).and_then(|_| r.flush()).is_ok();
+            if !ok {
+                let _ = r.shutdown(Shutdown::Both);
+            }
+            ok
+        });
     }
 
     /// Stop serving: unregister, close every connection, wait for the listener to end.
@@ -134,7 +167,7 @@ impl Port {
         for c in std::mem::take(&mut *lock(&self.shared.conns)).into_values() {
             let _ = c.shutdown(Shutdown::Both);
         }
-        for (_, c) in lock(&self.shared.readers).drain(..) {
+        for (_, _, c) in lock(&self.shared.readers).drain(..) {
             let _ = c.shutdown(Shutdown::Both);
         }
         let _ = accept.join();
@@ -155,29 +188,54 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>) {
         }
         let Ok(stream) = stream else { continue };
         let id = shared.next_conn.fetch_add(1, Ordering::SeqCst);
-        if let Ok(c) = stream.try_clone() {
-            lock(&shared.conns).insert(id, c);
+        {
+            let mut conns = lock(&shared.conns);
+            // a flood of connections must not take every thread and file descriptor
+            if conns.len() >= MAX_CONNECTIONS {
+                let _ = stream.shutdown(Shutdown::Both);
+                continue;
+            }
+            if let Ok(c) = stream.try_clone() {
+                conns.insert(id, c);
+            }
         }
         let s = shared.clone();
-        let _ = std::thread::Builder::new()
+        let spawned = std::thread::Builder::new()
             .name(format!("yarp {} conn", shared.name))
             .spawn(move || {
-                let _ = serve_connection(stream, &s);
-                lock(&s.conns).remove(&id);
+                let _ = serve_connection(stream, &s, id);
+                if let Some(c) = lock(&s.conns).remove(&id) {
+                    let _ = c.shutdown(Shutdown::Both);
+                }
+                forget_reader(&s, id);
             });
+        if spawned.is_err()
+            && let Some(c) = lock(&shared.conns).remove(&id)
+        {
+            let _ = c.shutdown(Shutdown::Both);
+        }
     }
 }
 
-fn serve_connection(mut stream: TcpStream, shared: &Shared) -> io::Result<()> {
+/// A reader whose connection ended is no longer written to.
+fn forget_reader(shared: &Shared, id: u64) {
+    lock(&shared.readers).retain(|(rid, _, s)| {
+        if *rid == id {
+            let _ = s.shutdown(Shutdown::Both);
+        }
+        *rid != id
+    });
+}
+
+fn serve_connection(mut stream: TcpStream, shared: &Shared, id: u64) -> io::Result<()> {
     stream.set_nodelay(true)?;
     // a client that connects and says nothing is not worth a thread forever
-    stream.set_read_timeout(Some(Duration::from_secs(30)))?;
+    stream.set_read_timeout(Some(HANDSHAKE_TIMEOUT))?;
     let mut header = [0u8; 8];
     stream.read_exact(&mut header)?;
-    stream.set_read_timeout(None)?;
     match &header {
-        b"CONNECT " => serve_text(stream, shared, false),
-        b"CONNACK " => serve_text(stream, shared, true),
+        b"CONNECT " => serve_text(stream, shared, false, id),
+        b"CONNACK " => serve_text(stream, shared, true, id),
         [b'Y', b'A', flags, 0x1e, 0, 0, b'R', b'P'] if flags & 0x7f == 0x64 => {
             serve_binary(stream, shared, flags & 0x80 != 0)
         }
@@ -189,37 +247,42 @@ fn serve_connection(mut stream: TcpStream, shared: &Shared) -> io::Result<()> {
     }
 }
 
-fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> {
-    let far = Instant::now() + Duration::from_secs(3600 * 24 * 365);
+fn serve_text(stream: TcpStream, shared: &Shared, acks: bool, id: u64) -> io::Result<()> {
+    // `read_line` sets the socket's timeout from its deadline
+    let soon = || Instant::now() + HANDSHAKE_TIMEOUT;
     let mut conn = LineConn::from_stream(stream.try_clone()?)?;
     let mut out = stream;
     let closed = |f: ReadFail| match f {
         ReadFail::Io(e) => e,
         _ => io::Error::new(io::ErrorKind::UnexpectedEof, "closed"),
     };
-    let from = conn.read_line(far).map_err(closed)?;
+    let from = conn.read_line(soon()).map_err(closed)?;
     out.write_all(format!("Welcome {from}\r\n").as_bytes())?;
     loop {
         if shared.stop.load(Ordering::SeqCst) {
             return Ok(());
         }
-        let line = match conn.read_line(far) {
+        let line = match conn.read_line(Instant::now() + IDLE_TIMEOUT) {
             Ok(l) => l,
             Err(_) => return Ok(()),
         };
         let mut reply = String::new();
         match line.chars().next() {
             Some(key @ ('d' | 'D')) => {
-                let mut text = conn.read_line(far).map_err(closed)?;
+                let mut text = conn.read_line(soon()).map_err(closed)?;
                 // a Bottle goes on over several lines while a list or string is open (to a
-                // point: a message that never closes is answered as unreadable)
+                // point: a message that never closes is answered as unreadable); whether it
+                // is open is followed line by line, never by parsing it again from the start
+                let mut open = OpenScanner::default();
+                open.feed(text.as_bytes());
                 let mut lines = 1;
-                while lines < 1000
-                    && Bottle::parse(&text).is_err_and(|e| e.reason.starts_with("unclosed"))
-                {
+                while lines < MAX_TEXT_LINES && text.len() < MAX_TEXT_MESSAGE && open.is_open() {
                     lines += 1;
+                    let more = conn.read_line(soon()).map_err(closed)?;
+                    open.feed(b"\n");
+                    open.feed(more.as_bytes());
                     text.push('\n');
-                    text.push_str(&conn.read_line(far).map_err(closed)?);
+                    text.push_str(&more);
                 }
                 let wants_reply = key == 'd' && line != "do";
                 match Bottle::parse(&text) {
@@ -242,7 +305,7 @@ fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> 
                 }
             }
             Some('a') => {
-                let text = conn.read_line(far).map_err(closed)?;
+                let text = conn.read_line(soon()).map_err(closed)?;
                 let answer = match Bottle::parse(&text) {
                     Ok(msg) => admin(shared, &msg),
                     Err(e) => fail(&format!("cannot read the message: {}", e.reason)),
@@ -262,7 +325,18 @@ fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> 
                 }
                 // a reader that stops reading is dropped rather than stalling every write
                 let _ = out.set_write_timeout(Some(READER_WRITE_TIMEOUT));
-                lock(&shared.readers).push((from.clone(), out));
+                lock(&shared.readers).push((id, from.clone(), out));
+                // and one that hangs up is dropped at once: wait for the end of its stream
+                // (whatever it sends is ignored), then the caller forgets it
+                let mut sink = [0u8; 1024];
+                let mut s = conn.into_stream();
+                let _ = s.set_read_timeout(None);
+                while !shared.stop.load(Ordering::SeqCst) {
+                    match s.read(&mut sink) {
+                        Ok(n) if n > 0 => {}
+                        _ => break,
+                    }
+                }
                 return Ok(());
             }
             Some('/') => {
@@ -302,12 +376,29 @@ fn serve_text(stream: TcpStream, shared: &Shared, acks: bool) -> io::Result<()> 
 }
 
 /// Honour a `/port` command: stream what we write to that port, over the text carrier (which
-/// every YARP input accepts, whatever carrier was asked for in `tcp://port`).
+/// every YARP input accepts, whatever carrier was asked for in `tcp://port`). Only a port that
+/// streams (one without a handler) connects out, never to itself, to another of its own
+/// connections' sockets or to the name server, and at most [`MAX_CONNECTIONS`] times.
 fn connect_out(shared: &Shared, target: &str) -> Result<(), YarpError> {
     let target = match target.split_once(":/") {
         Some((_carrier, rest)) => rest,
         None => target,
     };
+    let refused = |reason: &str| YarpError::Serve {
+        port: shared.name.clone(),
+        reason: format!("will not connect to `{target}`: {reason}"),
+    };
+    if shared.handler.is_some() {
+        return Err(refused(
+            "this port answers messages; it writes nothing to stream",
+        ));
+    }
+    if target == shared.name {
+        return Err(refused("that is this port"));
+    }
+    if lock(&shared.readers).len() >= MAX_CONNECTIONS {
+        return Err(refused("this port has as many readers as it serves"));
+    }
     let contact = shared.ns.query(target)?;
     let addr = format!("{}:{}", contact.host, contact.port);
     let unreachable = |e: io::Error| YarpError::PortUnreachable {
@@ -321,17 +412,29 @@ fn connect_out(shared: &Shared, target: &str) -> Result<(), YarpError> {
             "not an address",
         ))
     })?;
+    if sock == shared.ns.addr() {
+        return Err(refused("that is the name server"));
+    }
+    if sock == shared.addr {
+        return Err(refused("that is this port"));
+    }
     let mut s = TcpStream::connect_timeout(&sock, Duration::from_secs(3)).map_err(unreachable)?;
     s.write_all(format!("CONNECT {}\r\n", shared.name).as_bytes())
         .map_err(unreachable)?;
-    // the far side greets us with `Welcome`; read it so that it never fills the buffer
+    let _ = s.set_write_timeout(Some(READER_WRITE_TIMEOUT));
+    let id = shared.next_conn.fetch_add(1, Ordering::SeqCst);
     let mut drain = s.try_clone().map_err(unreachable)?;
+    lock(&shared.readers).push((id, target.to_string(), s));
+    // the far side greets us with `Welcome`; read what it sends so that it never fills the
+    // buffer, and forget it as soon as it hangs up
+    let weak = shared.me();
     let _ = std::thread::Builder::new().spawn(move || {
         let mut sink = [0u8; 256];
         while matches!(drain.read(&mut sink), Ok(n) if n > 0) {}
+        if let Some(s) = weak.upgrade() {
+            forget_reader(&s, id);
+        }
     });
-    let _ = s.set_write_timeout(Some(READER_WRITE_TIMEOUT));
-    lock(&shared.readers).push((target.to_string(), s));
     Ok(())
 }
 
@@ -362,11 +465,14 @@ fn serve_binary(mut stream: TcpStream, shared: &Shared, acks: bool) -> io::Resul
         if shared.stop.load(Ordering::SeqCst) {
             return Ok(());
         }
+        // silence between messages may last; once a message has begun it must come whole
+        stream.set_read_timeout(Some(IDLE_TIMEOUT))?;
         let mut head = [0u8; 8];
         match stream.read_exact(&mut head) {
             Ok(()) => {}
             Err(_) => return Ok(()),
         }
+        stream.set_read_timeout(Some(HANDSHAKE_TIMEOUT))?;
         if &head[..2] != b"YA"
             || &head[6..] != b"RP"
             || i32::from_le_bytes([head[2], head[3], head[4], head[5]]) != 10
@@ -471,10 +577,15 @@ fn admin(shared: &Shared, msg: &Bottle) -> Bottle {
                 return Bottle::default();
             }
             if target.is_empty() {
-                return Bottle::new(readers.iter().map(|(n, _)| Value::str(n.clone())).collect());
+                return Bottle::new(
+                    readers
+                        .iter()
+                        .map(|(_, n, _)| Value::str(n.clone()))
+                        .collect(),
+                );
             }
-            match readers.iter().find(|(n, _)| *n == target) {
-                Some((n, _)) => Bottle::new(vec![
+            match readers.iter().find(|(_, n, _)| *n == target) {
+                Some((_, n, _)) => Bottle::new(vec![
                     Value::List(vec![Value::str("from"), Value::str(shared.name.clone())]),
                     Value::List(vec![Value::str("to"), Value::str(n.clone())]),
                     Value::List(vec![Value::str("carrier"), Value::str("text")]),
@@ -499,7 +610,7 @@ fn admin(shared: &Shared, msg: &Bottle) -> Bottle {
             let target = word(1);
             let mut readers = lock(&shared.readers);
             let before = readers.len();
-            readers.retain(|(n, s)| {
+            readers.retain(|(_, n, s)| {
                 let keep = *n != target;
                 if !keep {
                     let _ = s.shutdown(Shutdown::Both);

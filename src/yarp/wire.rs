@@ -11,15 +11,23 @@ pub enum ReadFail {
     Timeout,
     /// The other side closed the connection.
     Closed,
+    /// A line longer than [`MAX_LINE`] (it is not kept).
+    TooLong,
     /// Any other socket error.
     Io(io::Error),
 }
+
+/// The longest line accepted; a peer that sends more without a newline is taken for garbage
+/// (nothing YARP sends as text comes near it).
+pub const MAX_LINE: usize = 16 << 20;
 
 /// A connected socket with a line buffer that survives timeouts (a partial line is kept).
 pub struct LineConn {
     reader: BufReader<TcpStream>,
     writer: TcpStream,
     partial: Vec<u8>,
+    /// How much of `partial` is known to hold no newline (so it is never scanned twice).
+    scanned: usize,
 }
 
 impl LineConn {
@@ -39,6 +47,7 @@ impl LineConn {
             reader: BufReader::new(stream),
             writer,
             partial: Vec::new(),
+            scanned: 0,
         })
     }
 
@@ -55,13 +64,24 @@ impl LineConn {
     /// The next line without its `\r\n`, or why none came before `deadline`.
     pub fn read_line(&mut self, deadline: Instant) -> Result<String, ReadFail> {
         loop {
-            if let Some(end) = self.partial.iter().position(|&b| b == b'\n') {
+            if let Some(at) = self.partial[self.scanned..]
+                .iter()
+                .position(|&b| b == b'\n')
+            {
+                let end = self.scanned + at;
+                self.scanned = 0;
                 let mut line: Vec<u8> = self.partial.drain(..=end).collect();
                 line.pop();
                 if line.last() == Some(&b'\r') {
                     line.pop();
                 }
                 return Ok(String::from_utf8_lossy(&line).into_owned());
+            }
+            self.scanned = self.partial.len();
+            if self.partial.len() > MAX_LINE {
+                self.partial.clear();
+                self.scanned = 0;
+                return Err(ReadFail::TooLong);
             }
             let now = Instant::now();
             if now >= deadline {
@@ -113,6 +133,11 @@ impl LineConn {
         };
         let _ = sock.set_nonblocking(false);
         closed
+    }
+
+    /// The socket, for a caller that reads it raw from now on (buffered bytes are dropped).
+    pub fn into_stream(self) -> TcpStream {
+        self.reader.into_inner()
     }
 
     /// Close both directions now.
