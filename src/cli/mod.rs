@@ -213,7 +213,7 @@ pub fn main() -> i32 {
     match outcome {
         Ok(Ok(())) => 0,
         Ok(Err(Failure::Usage(msg))) => {
-            eprintln!("error: {msg}");
+            eprintln!("error: {}", crate::syntax::source::defuse_bidi(&msg));
             2
         }
         Ok(Err(Failure::Diagnostics(reports))) => {

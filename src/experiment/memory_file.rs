@@ -238,11 +238,16 @@ pub fn parse(text: &str) -> Result<Loaded, LoadError> {
         })?),
         None => None,
     };
-    // serde_json gives no position inside a `Value`; the message names the field.
-    let memory: Memory = serde_json::from_value(value).map_err(|e| LoadError::Format {
-        reason: e.to_string(),
-        line: 1,
-        column: 1,
+    let memory: Memory = serde_json::from_value(value).map_err(|e| {
+        // a `Value` has no positions: read the text again for where the shape goes wrong
+        match serde_json::from_str::<Memory>(text) {
+            Err(at) => format(at),
+            Ok(_) => LoadError::Format {
+                reason: e.to_string(),
+                line: 1,
+                column: 1,
+            },
+        }
     })?;
     Ok(Loaded {
         memory,
@@ -292,4 +297,96 @@ pub fn validate(memory: &Memory, spec: &BodySpec) -> Result<(), LoadError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::ParamSpec;
+
+    fn spec(max: i64) -> BodySpec {
+        BodySpec {
+            actions: vec![
+                ActionSpec {
+                    name: "reach".into(),
+                    params: vec![ParamSpec {
+                        name: "x".into(),
+                        kind: ParamKind::Int { min: 0, max },
+                    }],
+                },
+                ActionSpec {
+                    name: "grasp".into(),
+                    params: vec![],
+                },
+            ],
+            ranges: vec![PropRange {
+                sensor: "touch".into(),
+                prop: "x".into(),
+                min: 0.0,
+                max: max as f64,
+            }],
+        }
+    }
+
+    #[test]
+    fn differences_name_each_action_and_range_that_differs() {
+        let saved = Fingerprint::new(&spec(9), &[]);
+        let mut small = spec(4);
+        small.actions.pop();
+        let ours = Fingerprint::new(&small, &[]);
+        assert_eq!(saved.differences(&saved.clone()), Vec::<String>::new());
+        assert_eq!(
+            saved.differences(&ours),
+            vec![
+                "the action `reach` is `reach(x: a whole number from 0 to 9)` in the memory but \
+                 `reach(x: a whole number from 0 to 4)` in the scenario"
+                    .to_string(),
+                "the memory's body has the action `grasp`, the scenario's has not".to_string(),
+                "`touch.x` ranges from 0 to 9 in the memory but from 0 to 4 in the scenario"
+                    .to_string(),
+            ]
+        );
+    }
+
+    #[test]
+    fn only_version_1_is_read() {
+        let body = r#""time": 0, "location_props": [], "schemas": [], "chains": [], "stats": []"#;
+        let v2 = format!("{{\"version\": 2, {body}}}");
+        assert_eq!(
+            parse(&v2).unwrap_err(),
+            LoadError::Version { found: "2".into() }
+        );
+        let text = format!("{{\"version\": \"1\", {body}}}");
+        assert_eq!(
+            parse(&text).unwrap_err(),
+            LoadError::Version {
+                found: "\"1\"".into()
+            }
+        );
+        let ok = parse(&format!("{{\"version\": 1, {body}}}")).unwrap();
+        assert!(ok.fingerprint.is_none());
+    }
+
+    #[test]
+    fn a_memory_of_the_wrong_shape_is_located() {
+        let text = "{\"version\": 1,\n\"location_props\": [], \"schemas\": [], \"chains\": [], \"stats\": [],\n\"time\": \"soon\"}";
+        match parse(text).unwrap_err() {
+            LoadError::Format { line, reason, .. } => {
+                assert_eq!(line, 3, "{reason}");
+                assert!(reason.contains("soon"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_fingerprint_round_trips_beside_the_memory() {
+        let body = r#"{"version": 1, "time": 3, "location_props": [], "schemas": [], "chains": [], "stats": []}"#;
+        let m = parse(body).unwrap().memory;
+        let f = Fingerprint::new(&spec(4), &[]);
+        let text = to_json(&m, &f).unwrap();
+        let back = parse(&text).unwrap();
+        assert_eq!(back.fingerprint, Some(f));
+        assert_eq!(back.memory.time(), 3);
+    }
 }
