@@ -1,6 +1,6 @@
 //! `dps serve FILE --yarp PREFIX [--hardware NAME]`: the scenario's simulated world as a YARP
 //! robot, speaking the hardware profile's protocol on the profile's ports renamed under PREFIX,
-//! until Ctrl-C (which unregisters the ports).
+//! until Ctrl-C or SIGTERM (which unregister the ports).
 
 use std::sync::mpsc;
 
@@ -35,7 +35,8 @@ pub fn run(args: &ServeArgs) -> CmdResult {
         ..HardwareOptions::default()
     };
     let (tx, rx) = mpsc::channel();
-    // Install the handler before registering anything, so that Ctrl-C always unregisters.
+    // Install the handler before registering anything, so that Ctrl-C (or SIGTERM, from
+    // `kill` or a service manager) always unregisters.
     if ctrlc::set_handler(move || {
         let _ = tx.send(());
     })

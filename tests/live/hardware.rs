@@ -318,6 +318,36 @@ fn yarp_rpc_talks_to_dps_serve_and_ctrl_c_unregisters() {
 }
 
 #[test]
+fn sigterm_stops_dps_serve_and_unregisters_its_ports() {
+    let Some(live) = Live::get() else { return };
+    let prefix = unique("/dps/test/term");
+    let mut child = dps_serve(live, &prefix);
+    let ok = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "dps serve did not stop on SIGTERM"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "{status}");
+    for p in ["/ActionsCommand:i", "/ActionStatus:o", "/Sensors:o"] {
+        assert!(
+            live.ns().query(&format!("{prefix}{p}")).is_err(),
+            "{p} still registered"
+        );
+    }
+}
+
+#[test]
 fn hardware_body_against_dps_serve_the_binary() {
     let Some(live) = Live::get() else { return };
     let s = scenario();
