@@ -95,7 +95,7 @@ pub enum MemoryError {
         code(dps::run::memory_invalid),
         help(
             "give a memory saved by `dps run --memory-out` from this scenario; \
-             `--accept-mismatched-memory` loads it without this check"
+             `--accept-mismatched-memory` loads it anyway, with a warning"
         )
     )]
     Invalid { path: String, reason: String },
@@ -164,10 +164,6 @@ pub fn read_memory(
             path: shown.clone(),
             found,
         }),
-        LoadError::Invalid { reason } => Failure::from(MemoryError::Invalid {
-            path: shown.clone(),
-            reason,
-        }),
     })?;
     // The body the memory is for: the simulator's, or the one of any of the scenario's
     // hardware profiles (their sensor ranges are the profile's).
@@ -179,13 +175,6 @@ pub fn read_memory(
             .iter()
             .map(|p| crate::hardware::codec::body_spec(p, &world_spec)),
     );
-    let invalid = |e: LoadError| match e {
-        LoadError::Invalid { reason } => Failure::from(MemoryError::Invalid {
-            path: shown.clone(),
-            reason,
-        }),
-        other => Failure::Usage(format!("{other:?}")),
-    };
     match &loaded.fingerprint {
         None => eprintln!(
             "note: `{shown}` was saved without a fingerprint (by an older dps), so it cannot be \
@@ -196,8 +185,10 @@ pub fn read_memory(
                 .iter()
                 .map(|b| memory_file::Fingerprint::new(b, &config.bootstrap))
                 .collect();
-            if !ours.iter().any(|f| f == saved) {
-                let differences = saved.differences(&ours[0]);
+            if let Some(simulated) = ours.first()
+                && !ours.iter().any(|f| f == saved)
+            {
+                let differences = saved.differences(simulated);
                 return Err(MemoryError::Mismatch {
                     path: shown,
                     differences: differences.iter().map(|d| format!("\n  - {d}")).collect(),
@@ -209,11 +200,17 @@ pub fn read_memory(
     }
     match memory_file::validate(&loaded.memory, &world_spec) {
         Ok(()) => {}
-        Err(LoadError::Invalid { reason }) if accept_mismatch => eprintln!(
+        Err(reason) if accept_mismatch => eprintln!(
             "warning: `{shown}`: {reason}; used anyway (--accept-mismatched-memory), the run \
              fails if the agent chooses that schema"
         ),
-        Err(e) => return Err(invalid(e)),
+        Err(reason) => {
+            return Err(MemoryError::Invalid {
+                path: shown,
+                reason,
+            }
+            .into());
+        }
     }
     Ok(loaded.memory)
 }

@@ -187,8 +187,6 @@ pub enum LoadError {
     },
     /// A version other than [`MEMORY_VERSION`] (as written in the file).
     Version { found: String },
-    /// A schema that the memory's own body could not have learned (or that this one cannot do).
-    Invalid { reason: String },
 }
 
 /// A memory file read: the memory and the fingerprint saved with it (`None` for a file written
@@ -256,12 +254,10 @@ pub fn parse(text: &str) -> Result<Loaded, LoadError> {
 }
 
 /// Every schema's action must be one `spec` has, with the right number of arguments, each
-/// constant argument of the parameter's kind and in its range.
-pub fn validate(memory: &Memory, spec: &BodySpec) -> Result<(), LoadError> {
+/// constant argument of the parameter's kind and in its range; `Err` says which does not.
+pub fn validate(memory: &Memory, spec: &BodySpec) -> Result<(), String> {
     for (i, s) in memory.schemas().iter().enumerate() {
-        let invalid = |why: String| LoadError::Invalid {
-            reason: format!("schema {i} (`{}`): {why}", s.action.name),
-        };
+        let invalid = |why: String| format!("schema {i} (`{}`): {why}", s.action.name);
         let Some(action) = spec.action(&s.action.name) else {
             return Err(invalid("the body has no such action".into()));
         };
