@@ -274,3 +274,33 @@ fn a_memory_of_another_version_or_with_impossible_schemas_is_refused() {
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("without a fingerprint"), "{err}");
 }
+
+#[test]
+fn a_memory_that_cannot_be_written_goes_to_a_new_unpredictable_temporary_file() {
+    let dir = folder("fallback");
+    let sc = dir.join("s.dps");
+    std::fs::write(&sc, scenario(3, 2)).unwrap();
+    let nowhere = dir.join("no-such-folder").join("m.json");
+    let (code, _, err) = dps(&["run", s(&sc), "--quiet", "--memory-out", s(&nowhere)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("dps::run::memory_write"), "{err}");
+    let saved = err
+        .split("saved to `")
+        .nth(1)
+        .and_then(|r| r.split('`').next())
+        .unwrap_or_else(|| panic!("no fallback named: {err}"));
+    let saved = PathBuf::from(saved);
+    let name = saved.file_name().unwrap().to_string_lossy().into_owned();
+    assert!(
+        name.starts_with("dps-memory-") && name.ends_with(".json"),
+        "{name}"
+    );
+    // not the old predictable `dps-memory-<pid>.json`: there is more than digits between
+    let middle = &name["dps-memory-".len()..name.len() - ".json".len()];
+    assert!(!middle.chars().all(|c| c.is_ascii_digit()), "{name}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
+    assert_eq!(m["time"], 2);
+    assert!(m["fingerprint"].is_object());
+    let _ = std::fs::remove_file(&saved);
+}
