@@ -69,6 +69,7 @@ pub fn run(args: &EvalArgs) -> CmdResult {
         excitation: args.excitation.clone(),
         set: args.set.clone(),
         memory_in: None,
+        accept_mismatched_memory: false,
     };
     let mut worlds = Vec::new();
     let mut problems: Vec<miette::Report> = Vec::new();

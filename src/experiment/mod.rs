@@ -2,9 +2,10 @@
 
 /// Sweep and eval dimensions (weights and readings) and `--set`.
 pub mod axes;
-
 /// Evaluating an agent on a suite of worlds over many seeds.
 pub mod eval;
+/// The memory file: a memory with the fingerprint of what it depends on.
+pub mod memory_file;
 /// Running stages on an environment.
 pub mod run;
 /// The rules world as an environment.
