@@ -5,7 +5,7 @@
 //! properties, as the bootstrap reach does with the hand position). Generalised schemas use
 //! [`Term::Var`] (`$x`, `$x+1`), bound from the world state when the schema is applied.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 
 use serde::{Deserialize, Serialize};
@@ -349,20 +349,63 @@ impl Matcher {
 
     /// Every binding under which each pattern matches a distinct observation of `ws`
     /// (for concrete patterns: at most one, the empty binding). Stops after `limit` bindings.
+    ///
+    /// Polynomial: the patterns are assigned to observations as a bipartite matching, and the
+    /// search over variable bindings only enters a branch whose remaining patterns can still be
+    /// given distinct observations, so it never backtracks through permutations of look-alike
+    /// observations. The bindings (and which of them a `limit` keeps) are those of a plain
+    /// depth-first search in pattern and observation order: pruning skips only branches that
+    /// would find nothing.
     pub fn bindings(&self, pats: &[Pattern], ws: &[Observation], limit: usize) -> Vec<Binding> {
+        let b = Binding::default();
+        if limit == 0 {
+            return Vec::new();
+        }
+        let a = Assignment::new(self, pats, ws, &b);
+        if !a.feasible(0, &vec![false; ws.len()]) {
+            return Vec::new();
+        }
+        if a.fixed {
+            return vec![b];
+        }
         let mut out = Vec::new();
         let mut used = vec![false; ws.len()];
-        let mut b = Binding::default();
-        self.search(pats, ws, &mut used, &mut b, &mut out, limit);
+        let mut b = b;
+        self.search(&a, 0, &mut used, &mut b, &mut out, limit);
         out.sort();
         out.dedup();
         out
     }
 
+    /// Whether every property of `pat` can hold in `obs` under some extension of `b`: constants
+    /// and bound variables as [`Matcher::matches`] checks them, unbound variables only present.
+    /// Necessary for a match under any binding that extends `b`; exact when no variable of
+    /// `pat` is unbound.
+    fn admits(&self, pat: &Pattern, obs: &Observation, b: &Binding) -> bool {
+        if pat.sensor != obs.sensor || pat.body != obs.body {
+            return false;
+        }
+        pat.props.iter().all(|(k, t)| {
+            let Some(v) = obs.props.get(k) else {
+                return false;
+            };
+            match t {
+                Term::Val(c) => self.same(&obs.sensor, k, c, v),
+                Term::Var { var, offset } => match b.0.get(var) {
+                    Some(bound) => match shift(bound, *offset) {
+                        Some(want) => self.same(&obs.sensor, k, &want, v),
+                        None => false,
+                    },
+                    None => true,
+                },
+            }
+        })
+    }
+
     fn search(
         &self,
-        pats: &[Pattern],
-        ws: &[Observation],
+        a: &Assignment,
+        k: usize,
         used: &mut [bool],
         b: &mut Binding,
         out: &mut Vec<Binding>,
@@ -371,18 +414,22 @@ impl Matcher {
         if out.len() >= limit {
             return;
         }
-        let Some((first, rest)) = pats.split_first() else {
+        let Some(first) = a.pats.get(k) else {
             out.push(b.clone());
             return;
         };
-        for i in 0..ws.len() {
+        // A branch whose remaining patterns cannot all be placed finds nothing: skip it.
+        if k > 0 && !a.feasible(k, used) {
+            return;
+        }
+        for &i in &a.cands[a.class[k]] {
             if used[i] {
                 continue;
             }
             let saved = b.clone();
-            if self.matches(first, &ws[i], b) {
+            if self.matches(first, &a.ws[i], b) {
                 used[i] = true;
-                self.search(rest, ws, used, b, out, limit);
+                self.search(a, k + 1, used, b, out, limit);
                 used[i] = false;
                 // A concrete pattern needs only one witness.
                 if first.is_concrete() && !out.is_empty() {
@@ -396,11 +443,181 @@ impl Matcher {
 
     /// Whether the world state satisfies all the patterns (≅, section 2.2.1's "match").
     pub fn satisfied(&self, pats: &[Pattern], ws: &[Observation], b: &Binding) -> bool {
+        let a = Assignment::new(self, pats, ws, b);
+        if !a.feasible(0, &vec![false; ws.len()]) {
+            return false;
+        }
+        if a.fixed {
+            return true;
+        }
         let mut b = b.clone();
         let mut used = vec![false; ws.len()];
         let mut out = Vec::new();
-        self.search(pats, ws, &mut used, &mut b, &mut out, 1);
+        self.search(&a, 0, &mut used, &mut b, &mut out, 1);
         !out.is_empty()
+    }
+}
+
+/// Patterns to be given distinct observations: equal patterns grouped into classes, each class
+/// with the observations it admits (ascending), so that placing them is a bipartite matching.
+struct Assignment<'a> {
+    pats: &'a [Pattern],
+    ws: &'a [Observation],
+    /// Pattern position → its class.
+    class: Vec<usize>,
+    /// Class → the observations it admits under the starting binding, ascending.
+    cands: Vec<Vec<usize>>,
+    /// No pattern has a variable the starting binding leaves open: admitting is matching, and
+    /// the only binding there can be is the starting one.
+    fixed: bool,
+}
+
+impl<'a> Assignment<'a> {
+    /// Above this many pattern classes, observations are looked up by property value instead
+    /// of scanned once per class.
+    const SCAN_CLASSES: usize = 8;
+
+    fn new(m: &Matcher, pats: &'a [Pattern], ws: &'a [Observation], b: &Binding) -> Self {
+        let mut ids: HashMap<&Pattern, usize> = HashMap::new();
+        let mut reps: Vec<&Pattern> = Vec::new();
+        let class: Vec<usize> = pats
+            .iter()
+            .map(|p| {
+                *ids.entry(p).or_insert_with(|| {
+                    reps.push(p);
+                    reps.len() - 1
+                })
+            })
+            .collect();
+        let fixed = pats.iter().all(|p| {
+            p.props.values().all(|t| match t {
+                Term::Val(_) => true,
+                Term::Var { var, .. } => b.0.contains_key(var),
+            })
+        });
+        let cands: Vec<Vec<usize>> = if reps.len() <= Self::SCAN_CLASSES {
+            reps.iter()
+                .map(|p| (0..ws.len()).filter(|&i| m.admits(p, &ws[i], b)).collect())
+                .collect()
+        } else {
+            // Observations by sensor, and by each property value compared exactly.
+            let mut by_sensor: HashMap<(&str, bool), Vec<usize>> = HashMap::new();
+            let mut by_value: HashMap<(&str, &str, &Value), Vec<usize>> = HashMap::new();
+            for (i, o) in ws.iter().enumerate() {
+                by_sensor.entry((&o.sensor, o.body)).or_default().push(i);
+                for (k, v) in &o.props {
+                    if !(m.tolerant() && v.as_f64().is_some()) {
+                        by_value.entry((&o.sensor, k, v)).or_default().push(i);
+                    }
+                }
+            }
+            reps.iter()
+                .map(|p| {
+                    let all = by_sensor
+                        .get(&(p.sensor.as_str(), p.body))
+                        .map_or(&[][..], |v| v.as_slice());
+                    let narrow = p
+                        .props
+                        .iter()
+                        .filter_map(|(k, t)| match t {
+                            Term::Val(v) if !(m.tolerant() && v.as_f64().is_some()) => Some(
+                                by_value
+                                    .get(&(p.sensor.as_str(), k.as_str(), v))
+                                    .map_or(&[][..], |v| v.as_slice()),
+                            ),
+                            _ => None,
+                        })
+                        .min_by_key(|l| l.len())
+                        .unwrap_or(all);
+                    narrow
+                        .iter()
+                        .copied()
+                        .filter(|&i| m.admits(p, &ws[i], b))
+                        .collect()
+                })
+                .collect()
+        };
+        Assignment {
+            pats,
+            ws,
+            class,
+            cands,
+            fixed,
+        }
+    }
+
+    /// Can the patterns from position `k` on be given distinct observations not `used`?
+    /// A maximum bipartite matching (greedy, then augmenting paths), with look-alike patterns
+    /// as one class that needs as many observations as it has members.
+    fn feasible(&self, k: usize, used: &[bool]) -> bool {
+        let n = self.cands.len();
+        let mut unmet = vec![0usize; n];
+        for &c in &self.class[k.min(self.class.len())..] {
+            unmet[c] += 1;
+        }
+        let mut owner: Vec<Option<usize>> = vec![None; used.len()];
+        for (c, (cands, left)) in self.cands.iter().zip(unmet.iter_mut()).enumerate() {
+            for &o in cands {
+                if *left == 0 {
+                    break;
+                }
+                if !used[o] && owner[o].is_none() {
+                    owner[o] = Some(c);
+                    *left -= 1;
+                }
+            }
+        }
+        for (start, left) in unmet.into_iter().enumerate() {
+            for _ in 0..left {
+                if !self.augment(start, used, &mut owner) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Give class `start` one more observation, moving others along an alternating path
+    /// (breadth first); false if there is none.
+    fn augment(&self, start: usize, used: &[bool], owner: &mut [Option<usize>]) -> bool {
+        let n = self.cands.len();
+        // How each class was reached: through which observation it owns, from which class.
+        let mut reached: Vec<Option<(usize, usize)>> = vec![None; n];
+        let mut seen = vec![false; owner.len()];
+        let mut queue = std::collections::VecDeque::from([start]);
+        let mut visited = vec![false; n];
+        visited[start] = true;
+        while let Some(c) = queue.pop_front() {
+            for &o in &self.cands[c] {
+                if used[o] || seen[o] {
+                    continue;
+                }
+                seen[o] = true;
+                match owner[o] {
+                    None => {
+                        // Flip the path: o goes to c, c's entry observation to its parent, …
+                        let (mut c, mut o) = (c, o);
+                        loop {
+                            owner[o] = Some(c);
+                            match reached[c] {
+                                Some((via, from)) => {
+                                    o = via;
+                                    c = from;
+                                }
+                                None => return true,
+                            }
+                        }
+                    }
+                    Some(d) if !visited[d] => {
+                        visited[d] = true;
+                        reached[d] = Some((o, c));
+                        queue.push_back(d);
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        false
     }
 }
 
