@@ -13,8 +13,9 @@
 #![allow(clippy::result_large_err)]
 
 mod call;
+mod index;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -27,6 +28,7 @@ use crate::model::{
 use crate::syntax::{Problem, Sources, Span};
 
 pub use call::{check_call, parse_action};
+use index::{Entities, plan};
 
 /// One entity in the running world.
 #[derive(Clone, Debug)]
@@ -45,6 +47,9 @@ pub struct World {
     sources: Sources,
     spec: BodySpec,
     entities: Vec<Entity>,
+    /// The entities by name, kind and cell, rebuilt after every change, so that a binder reads
+    /// only the entities it can bind.
+    lookup: Entities,
     /// Observations emitted by the last action, perceived once.
     emitted: Vec<Observation>,
     clock: u64,
@@ -94,6 +99,7 @@ impl World {
         }
         let mut w = World {
             entities: Vec::new(),
+            lookup: Entities::default(),
             model,
             sources: scenario.sources.clone(),
             spec,
@@ -122,10 +128,23 @@ impl World {
                 arrived: self.clock,
             });
         }
+        self.reindex();
+    }
+
+    /// Rebuild the entity lookup after the entities changed.
+    fn reindex(&mut self) {
+        self.lookup = Entities::new(self.entities.iter().map(|e| {
+            (
+                e.def.name.as_str(),
+                e.present,
+                e.def.kind,
+                e.props.get("at"),
+            )
+        }));
     }
 
     fn index(&self, name: &str) -> Option<usize> {
-        self.entities.iter().position(|e| e.def.name == name)
+        self.lookup.named(name)
     }
 
     /// Carry out one stage operation.
@@ -175,6 +194,7 @@ impl World {
                 }
             }
         }
+        self.reindex();
         Ok(())
     }
 
@@ -288,9 +308,12 @@ impl World {
             slots: vec![None; cond.slots],
             params: params.to_vec(),
         };
-        self.walk(&cond.clauses, &mut env, f);
+        // Tests run as soon as the entities they read are bound (same matches, same order).
+        let clauses = plan(&cond.clauses);
+        self.walk(&clauses, &mut env, f);
     }
 
+    /// The present entities of `kind` (in the cell `at`, if given), in entity order.
     fn candidates(&self, kind: EntityKind, at: &Option<Expr>, env: &Env) -> Vec<usize> {
         let cell = match at {
             Some(e) => match self.eval(e, env) {
@@ -299,20 +322,26 @@ impl World {
             },
             None => None,
         };
-        self.entities
-            .iter()
-            .enumerate()
-            .filter(|(_, e)| e.present && e.def.kind == kind)
-            .filter(|(_, e)| cell.as_ref().is_none_or(|c| e.props.get("at") == Some(c)))
-            .map(|(i, _)| i)
-            .collect()
+        match &cell {
+            None => self.lookup.of_kind(kind).to_vec(),
+            Some(Val::Position(x, y)) => self.lookup.in_cell(kind, *x, *y).to_vec(),
+            // Not a cell: no entity stands there, unless a scenario stores other values in
+            // `at`; compare as written.
+            Some(c) => self
+                .lookup
+                .of_kind(kind)
+                .iter()
+                .copied()
+                .filter(|&i| self.entities[i].props.get("at") == Some(c))
+                .collect(),
+        }
     }
 
-    fn walk(&self, clauses: &[Clause], env: &mut Env, f: &mut dyn FnMut(&Env) -> bool) -> bool {
+    fn walk(&self, clauses: &[&Clause], env: &mut Env, f: &mut dyn FnMut(&Env) -> bool) -> bool {
         let Some((first, rest)) = clauses.split_first() else {
             return f(env);
         };
-        match first {
+        match *first {
             Clause::Bind {
                 top,
                 kind,
@@ -564,6 +593,8 @@ impl World {
     /// Run one checked call: match the rules, detect conflicts, apply.
     fn step(&mut self, call: &ActionCall) -> Result<(), WorldError> {
         let mut sets: Vec<Change> = Vec::new();
+        // (entity, property) → the first change of it: every later one agrees with it.
+        let mut first_set: HashMap<(usize, String), usize> = HashMap::new();
         let mut removes: Vec<usize> = Vec::new();
         let mut emits: Vec<(String, Vec<FieldDef>, Env)> = Vec::new();
         let mut failure: Option<WorldError> = None;
@@ -594,9 +625,10 @@ impl World {
                                 failure.get_or_insert(err);
                                 continue;
                             }
-                            if let Some(prev) = sets
-                                .iter()
-                                .find(|c| c.entity == t && c.prop == *prop && c.value != v)
+                            if let Some(prev) = first_set
+                                .get(&(t, prop.clone()))
+                                .map(|&i| &sets[i])
+                                .filter(|c| c.value != v)
                             {
                                 let ename = &self.entities[t].def.name;
                                 let p = Problem::at(
@@ -614,6 +646,7 @@ impl World {
                                 failure.get_or_insert(Box::new(p));
                                 continue;
                             }
+                            first_set.entry((t, prop.clone())).or_insert(sets.len());
                             sets.push(Change {
                                 entity: t,
                                 prop: prop.clone(),
@@ -654,6 +687,7 @@ impl World {
         for t in removes {
             self.entities[t].present = false;
         }
+        self.reindex();
         Ok(())
     }
 
