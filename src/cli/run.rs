@@ -9,7 +9,7 @@ use super::prepare::{self, Prepared};
 use super::{CmdResult, Failure, RunArgs};
 use crate::agent::Agent;
 use crate::experiment::run::{Environment, RunOptions, run_stages};
-use crate::experiment::trace::{EndReason, Record};
+use crate::experiment::trace::{EndReason, Record, StageEnd};
 use crate::output::plot;
 use crate::world::World;
 
@@ -104,11 +104,14 @@ pub fn play(
     // A second handler cannot be installed (e.g. in tests running several runs); the run then
     // simply cannot be interrupted between executions, which changes nothing else.
     let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    // Candidates' scores are only recorded for what shows them: the trace and the plot.
     let options = RunOptions {
-        candidates: true,
+        candidates: args.trace.is_some() || args.plot.is_some(),
         stop: Some(stop),
     };
-    let mut records: Vec<Record> = Vec::new();
+    // Records stream to the trace, the screen and these small accumulators; none is kept.
+    let mut ends: Vec<StageEnd> = Vec::new();
+    let mut chart = args.plot.as_ref().map(|_| plot::RunPlot::default());
     let mut trace_error = None;
     let mut out = std::io::stdout().lock();
     if !args.quiet {
@@ -130,7 +133,13 @@ pub fn play(
         if !args.quiet {
             let _ = writeln!(out, "{}", human_line(r));
         }
-        records.push(r.clone());
+        match r {
+            Record::StageEnd(e) => ends.push(e.clone()),
+            Record::Step(_) => {}
+        }
+        if let Some(c) = chart.as_mut() {
+            c.add(r);
+        }
     });
     drop(out);
     // Whatever happened, what was learned is saved first.
@@ -151,12 +160,12 @@ pub fn play(
     if let Some(e) = trace_error {
         failures.push(e.into());
     }
-    if let Some(path) = &args.plot {
+    if let (Some(path), Some(chart)) = (&args.plot, &chart) {
         let title = format!(
             "{} — excitation per execution",
             args.file.file_name().unwrap_or_default().to_string_lossy()
         );
-        match plot::render_svg(&plot::run_chart(&records, &title)) {
+        match plot::render_svg(&chart.chart(&title)) {
             Ok(svg) => {
                 if let Err(e) = std::fs::write(path, svg) {
                     failures.push(OutputError::new(path, e).into());
@@ -165,7 +174,7 @@ pub fn play(
             Err(e) => failures.push(e.into()),
         }
     }
-    println!("{}", summary(agent, &records));
+    println!("{}", summary(agent, &ends));
     if let Err(e) = result {
         failures.insert(0, e.into());
     }
@@ -203,7 +212,7 @@ fn human_line(r: &Record) -> String {
 }
 
 /// What was learned and how each stage ended.
-pub fn summary(agent: &Agent, records: &[Record]) -> String {
+pub fn summary(agent: &Agent, ends: &[StageEnd]) -> String {
     let g = agent.graph();
     let learned = g.nodes.iter().filter(|n| !n.bootstrap).count();
     let generalised = g.nodes.iter().filter(|n| n.generalised).count();
@@ -217,30 +226,28 @@ pub fn summary(agent: &Agent, records: &[Record]) -> String {
         g.chains.len(),
         motor
     );
-    for r in records {
-        if let Record::StageEnd(e) = r {
-            s.push_str(&format!(
-                "  stage `{}`: {} executions, {}\n",
-                e.stage,
-                e.steps,
-                match e.reason {
-                    EndReason::Condition => "condition reached",
-                    EndReason::Limit => "limit reached",
-                }
-            ));
-        }
+    for e in ends {
+        s.push_str(&format!(
+            "  stage `{}`: {} executions, {}\n",
+            e.stage,
+            e.steps,
+            match e.reason {
+                EndReason::Condition => "condition reached",
+                EndReason::Limit => "limit reached",
+            }
+        ));
     }
+    let action_of: std::collections::HashMap<&str, &str> = g
+        .nodes
+        .iter()
+        .map(|n| (n.id.as_str(), n.action.as_str()))
+        .collect();
     for c in &g.chains {
         if c.activations > 0 {
             let actions: Vec<&str> = c
                 .members
                 .iter()
-                .filter_map(|m| {
-                    g.nodes
-                        .iter()
-                        .find(|n| &n.id == m)
-                        .map(|n| n.action.as_str())
-                })
+                .filter_map(|m| action_of.get(m.as_str()).copied())
                 .collect();
             s.push_str(&format!(
                 "  chain {} ({}): {}, {}/{} successes\n",

@@ -56,44 +56,216 @@ const PALETTE: [RGBColor; 10] = [
 
 /// The excitation of every candidate at each execution of a run.
 pub fn run_chart(records: &[Record], title: &str) -> Chart {
-    // id → (label, dotted, points); BTreeMap keeps the output order stable.
-    let mut lines: BTreeMap<(bool, u64, String), Series> = BTreeMap::new();
-    let mut winners: BTreeMap<String, ()> = BTreeMap::new();
-    let mut marks = Vec::new();
+    let mut plot = RunPlot::default();
     for r in records {
-        let Record::Step(s) = r else { continue };
+        plot.add(r);
+    }
+    plot.chart(title)
+}
+
+/// Executions per chart, at most: past this the executions are gathered into buckets (2, 4,
+/// 8, … executions each), so a run's plot has the same size at step 10^3 and at step 10^6.
+pub const MAX_BUCKETS: u64 = 400;
+/// Series drawn at most: the chosen ones in the legend, the others faint, by their peak.
+const MAX_HIGHLIGHTED: usize = 30;
+const MAX_FAINT: usize = 300;
+/// Above this many marks the chosen excitation is drawn as a band (its range per bucket).
+const MAX_MARKS: usize = MAX_BUCKETS as usize;
+/// Above this many points in all, lines are drawn without a dot on every point.
+const MAX_DOTS: usize = 20_000;
+
+/// Values gathered in one bucket of executions.
+#[derive(Clone, Copy, Debug)]
+struct Bucket {
+    /// Bucket number (executions since the first, divided by the bucket width).
+    at: u64,
+    x_min: f64,
+    x_max: f64,
+    x_sum: f64,
+    y_min: f64,
+    y_max: f64,
+    y_sum: f64,
+    n: u32,
+}
+
+impl Bucket {
+    fn new(at: u64, x: f64, y: f64) -> Bucket {
+        Bucket {
+            at,
+            x_min: x,
+            x_max: x,
+            x_sum: x,
+            y_min: y,
+            y_max: y,
+            y_sum: y,
+            n: 1,
+        }
+    }
+
+    fn merge(&mut self, o: &Bucket) {
+        self.x_min = self.x_min.min(o.x_min);
+        self.x_max = self.x_max.max(o.x_max);
+        self.x_sum += o.x_sum;
+        self.y_min = self.y_min.min(o.y_min);
+        self.y_max = self.y_max.max(o.y_max);
+        self.y_sum += o.y_sum;
+        self.n += o.n;
+    }
+
+    fn mean(&self) -> (f64, f64) {
+        let n = f64::from(self.n);
+        (self.x_sum / n, self.y_sum / n)
+    }
+}
+
+/// Buckets in order; at width 1 every value is its own entry (a point as it was recorded).
+fn rescale(buckets: &mut Vec<Bucket>) {
+    let mut out: Vec<Bucket> = Vec::with_capacity(buckets.len() / 2 + 1);
+    for mut b in buckets.drain(..) {
+        b.at /= 2;
+        match out.last_mut() {
+            Some(last) if last.at == b.at => last.merge(&b),
+            _ => out.push(b),
+        }
+    }
+    *buckets = out;
+}
+
+fn push(buckets: &mut Vec<Bucket>, at: u64, x: f64, y: f64, width: u64) {
+    match buckets.last_mut() {
+        Some(last) if width > 1 && last.at == at => last.merge(&Bucket::new(at, x, y)),
+        _ => buckets.push(Bucket::new(at, x, y)),
+    }
+}
+
+/// One candidate's line, gathered.
+#[derive(Clone, Debug)]
+struct Line {
+    name: String,
+    dotted: bool,
+    chosen: u64,
+    peak: f64,
+    buckets: Vec<Bucket>,
+}
+
+/// The run chart, built record by record as the run streams them: it keeps at most
+/// [`MAX_BUCKETS`] buckets per candidate, whatever the length of the run. Runs of up to that
+/// many executions are drawn point by point, exactly as recorded.
+#[derive(Clone, Debug, Default)]
+pub struct RunPlot {
+    /// (chain?, id number, id) → line; ordered so that the output order is stable.
+    lines: BTreeMap<(bool, u64, String), Line>,
+    marks: Vec<Bucket>,
+    /// Executions per bucket (a power of two).
+    width: u64,
+    first: Option<u32>,
+}
+
+impl RunPlot {
+    /// Take in one record of the run.
+    pub fn add(&mut self, r: &Record) {
+        let Record::Step(s) = r else { return };
+        if self.width == 0 {
+            self.width = 1;
+        }
+        let first = *self.first.get_or_insert(s.step);
+        let mut at = u64::from(s.step.saturating_sub(first)) / self.width;
+        while at >= MAX_BUCKETS {
+            self.width *= 2;
+            at /= 2;
+            for l in self.lines.values_mut() {
+                rescale(&mut l.buckets);
+            }
+            rescale(&mut self.marks);
+        }
         let x = f64::from(s.step);
         for c in &s.candidates {
             let dotted = c.kind == "chain";
             let key = (dotted, id_number(&c.id), c.id.clone());
-            lines
-                .entry(key)
-                .or_insert_with(|| Series {
-                    name: format!("{} {}", c.id, c.actions.join(" → ")),
-                    dotted,
-                    highlighted: false,
-                    points: Vec::new(),
-                })
-                .points
-                .push((x, c.excitation));
+            let line = self.lines.entry(key).or_insert_with(|| Line {
+                name: format!("{} {}", c.id, c.actions.join(" → ")),
+                dotted,
+                chosen: 0,
+                peak: f64::MIN,
+                buckets: Vec::new(),
+            });
+            line.peak = line.peak.max(c.excitation);
+            push(&mut line.buckets, at, x, c.excitation, self.width);
         }
-        winners.insert(s.id.clone(), ());
-        marks.push((x, s.excitation));
+        let kind_is_chain = s.kind == "chain";
+        if let Some(l) = self
+            .lines
+            .get_mut(&(kind_is_chain, id_number(&s.id), s.id.clone()))
+        {
+            l.chosen += 1;
+        } else {
+            // Chosen without being listed as a candidate: still in the legend.
+            self.lines.insert(
+                (kind_is_chain, id_number(&s.id), s.id.clone()),
+                Line {
+                    name: format!("{} {}", s.id, s.actions.join(" → ")),
+                    dotted: kind_is_chain,
+                    chosen: 1,
+                    peak: f64::MIN,
+                    buckets: Vec::new(),
+                },
+            );
+        }
+        push(&mut self.marks, at, x, s.excitation, self.width);
     }
-    let series = lines
-        .into_iter()
-        .map(|((_, _, id), mut s)| {
-            s.highlighted = winners.contains_key(&id);
-            s
-        })
-        .collect();
-    Chart {
-        title: title.to_string(),
-        x_label: "execution".into(),
-        y_label: "excitation".into(),
-        series,
-        marks,
-        gap: 1.0,
+
+    /// The chart so far: a point per bucket (the mean), the chosen excitation as marks (one
+    /// per execution) or, once gathered, as its range per bucket.
+    pub fn chart(&self, title: &str) -> Chart {
+        let width = self.width.max(1);
+        let lines: Vec<&Line> = self.lines.values().collect();
+        // The most chosen in the legend, the others faint by their peak; the rest left out.
+        let mut order: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].chosen > 0).collect();
+        order.sort_by(|&a, &b| lines[b].chosen.cmp(&lines[a].chosen));
+        let mut highlighted = vec![false; lines.len()];
+        for &i in order.iter().take(MAX_HIGHLIGHTED) {
+            highlighted[i] = true;
+        }
+        let mut faint: Vec<usize> = (0..lines.len())
+            .filter(|&i| !highlighted[i] && !lines[i].buckets.is_empty())
+            .collect();
+        faint.sort_by(|&a, &b| lines[b].peak.total_cmp(&lines[a].peak));
+        let mut drawn = highlighted.clone();
+        for &i in faint.iter().take(MAX_FAINT) {
+            drawn[i] = true;
+        }
+        let series = lines
+            .iter()
+            .enumerate()
+            .filter(|(i, l)| drawn[*i] && !l.buckets.is_empty())
+            .map(|(i, l)| Series {
+                name: l.name.clone(),
+                dotted: l.dotted,
+                highlighted: highlighted[i],
+                points: l.buckets.iter().map(Bucket::mean).collect(),
+            })
+            .collect();
+        let marks = if width == 1 {
+            self.marks.iter().map(|b| (b.x_min, b.y_min)).collect()
+        } else {
+            self.marks
+                .iter()
+                .flat_map(|b| [(b.x_min, b.y_min), b.mean(), (b.x_max, b.y_max)])
+                .collect()
+        };
+        Chart {
+            title: title.to_string(),
+            x_label: if width == 1 {
+                "execution".into()
+            } else {
+                format!("execution (means over {width} executions)")
+            },
+            y_label: "excitation".into(),
+            series,
+            marks,
+            // Bucket means of neighbouring buckets are up to two widths apart.
+            gap: if width == 1 { 1.0 } else { 2.0 * width as f64 },
+        }
     }
 }
 
@@ -154,6 +326,22 @@ fn draw<DB: DrawingBackend>(
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
 
+    let dots = chart.series.iter().map(|s| s.points.len()).sum::<usize>() <= MAX_DOTS;
+    if chart.marks.len() > MAX_MARKS {
+        // The chosen excitation as a band: its range in each of MAX_MARKS / 2 bins of x.
+        let band = band(&chart.marks, MAX_MARKS / 2);
+        ctx.draw_series(std::iter::once(Polygon::new(
+            band,
+            RGBColor(0, 0, 0).mix(0.18),
+        )))?
+        .label("chosen (range)")
+        .legend(|(x, y)| {
+            Rectangle::new(
+                [(x, y - 4), (x + 20, y + 4)],
+                RGBColor(0, 0, 0).mix(0.18).filled(),
+            )
+        });
+    }
     let mut colour_index = 0;
     for s in &chart.series {
         let colour = if s.highlighted {
@@ -184,7 +372,11 @@ fn draw<DB: DrawingBackend>(
             }
             first = false;
         }
-        // A dot on every point, so that a candidate scored only once is still visible.
+        // A dot on every point, so that a candidate scored only once is still visible (left
+        // out on dense charts, where they would only add size).
+        if !dots {
+            continue;
+        }
         let dot = ShapeStyle {
             color: colour.to_rgba(),
             filled: true,
@@ -196,7 +388,12 @@ fn draw<DB: DrawingBackend>(
                 .map(|&p| Circle::new(p, if s.highlighted { 3 } else { 2 }, dot)),
         )?;
     }
-    ctx.draw_series(chart.marks.iter().map(|&(x, y)| {
+    let rings = if chart.marks.len() > MAX_MARKS {
+        &[][..]
+    } else {
+        &chart.marks[..]
+    };
+    ctx.draw_series(rings.iter().map(|&(x, y)| {
         Circle::new(
             (x, y),
             5,
@@ -215,6 +412,41 @@ fn draw<DB: DrawingBackend>(
         .position(SeriesLabelPosition::UpperRight)
         .draw()?;
     Ok(())
+}
+
+/// The outline of the range of `points` in `bins` bins of x: the maxima left to right, then
+/// the minima right to left.
+fn band(points: &[(f64, f64)], bins: usize) -> Vec<(f64, f64)> {
+    let finite: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    let (lo, hi) = finite.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+        (lo.min(p.0), hi.max(p.0))
+    });
+    if finite.is_empty() || bins == 0 {
+        return Vec::new();
+    }
+    let span = (hi - lo).max(1e-9);
+    let mut range: Vec<Option<(f64, f64, f64)>> = vec![None; bins];
+    for (x, y) in finite {
+        let i = (((x - lo) / span) * bins as f64)
+            .floor()
+            .clamp(0.0, bins as f64 - 1.0) as usize;
+        let r = range[i].get_or_insert((x, y, y));
+        r.1 = r.1.min(y);
+        r.2 = r.2.max(y);
+    }
+    let bin_x = |i: usize| lo + span * (i as f64 + 0.5) / bins as f64;
+    let used: Vec<(f64, f64, f64)> = range
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.map(|(_, lo, hi)| (bin_x(i), lo, hi)))
+        .collect();
+    let mut outline: Vec<(f64, f64)> = used.iter().map(|&(x, _, hi)| (x, hi)).collect();
+    outline.extend(used.iter().rev().map(|&(x, lo, _)| (x, lo)));
+    outline
 }
 
 /// Split a line where consecutive x values are further apart than `gap`.
@@ -240,6 +472,71 @@ mod tests {
             s,
             vec![vec![(1.0, 0.1), (2.0, 0.2)], vec![(4.0, 0.3), (5.0, 0.4)]]
         );
+    }
+
+    fn step(n: u32, excitation: f64) -> Record {
+        use crate::experiment::trace::{CandidateRecord, StepRecord};
+        let cand = |id: &str, e: f64| CandidateRecord {
+            id: id.into(),
+            kind: "schema".into(),
+            actions: vec!["grasp".into()],
+            excitation: e,
+            similarity: 0.0,
+            novelty: 0.0,
+            habituation: 0.0,
+            lambda: 0.0,
+        };
+        Record::Step(StepRecord {
+            stage: "play".into(),
+            step: n,
+            kind: "schema".into(),
+            id: "s1".into(),
+            actions: vec!["grasp".into()],
+            mode: "single".into(),
+            excitation,
+            success: true,
+            learned: vec![],
+            world: Default::default(),
+            candidates: vec![cand("s1", excitation), cand("s2", 0.25)],
+        })
+    }
+
+    #[test]
+    fn short_runs_are_drawn_point_by_point() {
+        let mut p = RunPlot::default();
+        for n in 1..=3 {
+            p.add(&step(n, f64::from(n) / 10.0));
+        }
+        let c = p.chart("t");
+        assert_eq!(c.marks, vec![(1.0, 0.1), (2.0, 0.2), (3.0, 0.3)]);
+        assert_eq!(c.series.len(), 2);
+        assert!(c.series[0].highlighted && !c.series[1].highlighted);
+        assert_eq!(
+            c.series[1].points,
+            vec![(1.0, 0.25), (2.0, 0.25), (3.0, 0.25)]
+        );
+        assert_eq!(c.gap, 1.0);
+    }
+
+    #[test]
+    fn long_runs_are_gathered_into_a_bounded_number_of_buckets() {
+        let mut p = RunPlot::default();
+        for n in 1..=100_000u32 {
+            p.add(&step(n, f64::from(n % 2)));
+        }
+        let c = p.chart("t");
+        // 100,000 executions in buckets of 256 (the first width that fits them in 400).
+        assert_eq!(c.gap, 512.0);
+        let pts = &c.series[0].points;
+        assert_eq!(pts.len(), 100_000usize.div_ceil(256));
+        // The first bucket holds executions 1..=256: x mean 128.5, half of them chosen at 1.
+        assert_eq!(pts[0], (128.5, 0.5));
+        // The band: each bucket's lowest, mean and highest chosen excitation.
+        assert_eq!(c.marks.len(), 3 * pts.len());
+        assert_eq!(&c.marks[..3], &[(1.0, 0.0), (128.5, 0.5), (256.0, 1.0)]);
+        let svg = render_svg(&c).unwrap_or_default();
+        assert!(svg.contains("chosen (range)"));
+        assert!(svg.len() < 200_000, "{} bytes", svg.len());
     }
 
     #[test]
