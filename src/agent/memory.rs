@@ -5,7 +5,8 @@
 //! chain lookup) are rebuilt on load, so a saved memory stays small and cannot disagree with
 //! itself.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::hash::{Hash, Hasher};
 
 use petgraph::graph::{DiGraph, NodeIndex};
 use serde::{Deserialize, Serialize};
@@ -122,12 +123,19 @@ impl From<Memory> for MemoryData {
     }
 }
 
-/// A property a condition requires, for the inverted indexes; `value: None` stands for a
-/// variable (or a number compared with a tolerance) and matches any value.
-pub(crate) type Feature = (String, String, Option<Value>);
+/// A property a condition requires, for the inverted indexes, hashed: sensor, property and
+/// value, where a variable (or a number compared with a tolerance) has no value and matches
+/// any. Lists under a hash are a superset of those under the feature (a collision only adds
+/// schemas that the exact check then rejects).
+pub(crate) type Feature = u64;
 
-/// A sensor and some constant property values: the key schemas are filed under.
-pub(crate) type PatternKey = (String, Vec<(String, Value)>);
+/// A sensor and some constant property values, hashed: the key schemas are filed under.
+pub(crate) type PatternKey = u64;
+
+/// The deterministic hasher of the index keys (the same keys on every run and machine).
+fn hasher() -> std::hash::DefaultHasher {
+    std::hash::DefaultHasher::new()
+}
 
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Index {
@@ -135,13 +143,14 @@ pub(crate) struct Index {
     /// with the most constant properties): its sensor and constant properties. A state can only
     /// satisfy the schema if one of its observations has those properties, so a lookup reads the
     /// lists of the sub-patterns of the state's observations and nothing else.
-    pre_key: BTreeMap<PatternKey, Vec<u32>>,
+    pre_key: HashMap<PatternKey, Vec<u32>>,
     /// Schemas with no preconditions (always applicable).
     no_pre: Vec<u32>,
     /// Feature → concrete schemas whose postconditions contain it.
-    post: BTreeMap<Feature, Vec<u32>>,
-    /// Same action, pre and post → schema, so an experience is stored once.
-    by_content: BTreeMap<String, SchemaId>,
+    post: HashMap<Feature, Vec<u32>>,
+    /// Hash of (generalised, action, pre, post) → the schemas with it, so an experience is
+    /// stored once; the schemas are compared in full, a collision cannot merge two.
+    by_content: HashMap<u64, Vec<SchemaId>>,
     /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions,
     /// weighted with the link's share of a chain's `Diff`, so chain bookkeeping is a sum.
     pub(crate) graph: DiGraph<SchemaId, ChainStatics>,
@@ -227,8 +236,8 @@ impl Memory {
     /// The schema with this action and conditions, if it is already stored, or a generalised
     /// schema of its shape that covers it.
     pub(crate) fn find(&self, s: &Schema) -> Option<SchemaId> {
-        if let Some(id) = self.index.by_content.get(&content_key(s)) {
-            return Some(*id);
+        if let Some(id) = self.same_content(s) {
+            return Some(id);
         }
         let g = self
             .index
@@ -247,26 +256,57 @@ impl Memory {
         id
     }
 
+    /// The stored schema with the same action and conditions as `s` (the latest stored).
+    fn same_content(&self, s: &Schema) -> Option<SchemaId> {
+        let same = |t: &Schema| {
+            t.generalised == s.generalised
+                && t.action == s.action
+                && t.pre == s.pre
+                && t.post == s.post
+        };
+        self.index
+            .by_content
+            .get(&content_key(s))?
+            .iter()
+            .rev()
+            .copied()
+            .find(|id| same(self.schema(*id)))
+    }
+
     fn index_schema(&mut self, id: SchemaId) {
         let s = &self.schemas[id.0 as usize];
         let node = self.index.graph.add_node(id);
         debug_assert_eq!(node.index(), id.0 as usize);
-        self.index.by_content.insert(content_key(s), id);
+        self.index
+            .by_content
+            .entry(content_key(s))
+            .or_default()
+            .push(id);
+        // Filed under the precondition with the most constant properties; of those, the one
+        // fewest schemas are filed under yet (schemas that share a bystander, e.g. the hole,
+        // are then told apart by what differs).
         let key = s
             .pre
             .iter()
-            .map(|p| pattern_key(p, &self.matcher))
-            .max_by_key(|k| k.1.len());
+            .map(|p| {
+                let (k, n) = pattern_key(p, &self.matcher);
+                let filed = self.index.pre_key.get(&k).map_or(0, |v| v.len());
+                (std::cmp::Reverse(n), filed, k)
+            })
+            .min_by_key(|&(n, filed, _)| (n, filed))
+            .map(|(_, _, k)| k);
         match key {
             None => self.index.no_pre.push(id.0),
             Some(k) => self.index.pre_key.entry(k).or_default().push(id.0),
         }
         if !s.generalised {
-            let pf: BTreeSet<Feature> = s
+            let mut pf: Vec<Feature> = s
                 .post
                 .iter()
                 .flat_map(|p| features(p, &self.matcher))
                 .collect();
+            pf.sort_unstable();
+            pf.dedup();
             for f in pf {
                 self.index.post.entry(f).or_default().push(id.0);
             }
@@ -316,7 +356,7 @@ impl Memory {
         // In-edges: schemas whose postconditions entail this one's preconditions.
         let mut ins = Vec::new();
         if incoming && !s.pre.is_empty() {
-            let feats: BTreeSet<Feature> = s
+            let feats: Vec<Feature> = s
                 .pre
                 .iter()
                 .flat_map(|p| features(p, &self.matcher))
@@ -367,22 +407,24 @@ impl Memory {
         } else {
             Vec::new()
         };
-        let mut seen: BTreeSet<PatternKey> = BTreeSet::new();
+        let mut seen: std::collections::HashSet<PatternKey> = Default::default();
         for o in ws {
-            let props: Vec<(String, Value)> = o
+            let props: Vec<(&String, &Value)> = o
                 .props
                 .iter()
                 .filter(|(_, v)| !(self.matcher.tolerant() && v.as_f64().is_some()))
-                .map(|(k, v)| (k.clone(), v.clone()))
                 .collect();
-            // Every subset of the constant properties (observations have a handful).
+            // Every subset of the constant properties (observations have a handful), hashed
+            // as `pattern_key` hashes a pattern, without building the subset.
             let n = props.len().min(16);
             for mask in 0u32..(1 << n) {
-                let sub: Vec<(String, Value)> = (0..n)
-                    .filter(|i| mask & (1 << i) != 0)
-                    .map(|i| props[i].clone())
-                    .collect();
-                let key = (o.sensor.clone(), sub);
+                let mut h = hasher();
+                o.sensor.hash(&mut h);
+                for (k, v) in (0..n).filter(|i| mask & (1 << i) != 0).map(|i| props[i]) {
+                    k.hash(&mut h);
+                    v.hash(&mut h);
+                }
+                let key = h.finish();
                 if let Some(list) = self.index.pre_key.get(&key)
                     && seen.insert(key)
                 {
@@ -542,49 +584,47 @@ impl Memory {
 }
 
 /// The key a pattern is filed under: its sensor and its constant properties (variables, and
-/// numbers compared with a tolerance, are left out: they match many values).
-fn pattern_key(p: &Pattern, m: &Matcher) -> PatternKey {
-    (
-        p.sensor.clone(),
-        p.props
-            .iter()
-            .filter_map(|(k, t)| match t {
-                Term::Val(v) if m.tolerant() && v.as_f64().is_some() => None,
-                Term::Val(v) => Some((k.clone(), v.clone())),
-                Term::Var { .. } => None,
-            })
-            .collect(),
-    )
+/// numbers compared with a tolerance, are left out: they match many values), hashed; with the
+/// number of those properties.
+fn pattern_key(p: &Pattern, m: &Matcher) -> (PatternKey, usize) {
+    let mut h = hasher();
+    p.sensor.hash(&mut h);
+    let mut n = 0;
+    for (k, t) in &p.props {
+        match t {
+            Term::Val(v) if m.tolerant() && v.as_f64().is_some() => {}
+            Term::Val(v) => {
+                k.hash(&mut h);
+                v.hash(&mut h);
+                n += 1;
+            }
+            Term::Var { .. } => {}
+        }
+    }
+    (h.finish(), n)
 }
 
 /// The features a pattern requires (variables, and numbers compared with a tolerance, match
-/// any value).
-fn features(p: &Pattern, m: &Matcher) -> Vec<Feature> {
-    p.props
-        .iter()
-        .map(|(k, t)| {
-            let v = match t {
-                Term::Val(v) if m.tolerant() && v.as_f64().is_some() => None,
-                Term::Val(v) => Some(v.clone()),
-                Term::Var { .. } => None,
-            };
-            (p.sensor.clone(), k.clone(), v)
-        })
-        .collect()
+/// any value), hashed.
+fn features<'a>(p: &'a Pattern, m: &Matcher) -> impl Iterator<Item = Feature> + 'a {
+    let tolerant = m.tolerant();
+    p.props.iter().map(move |(k, t)| {
+        let v = match t {
+            Term::Val(v) if tolerant && v.as_f64().is_some() => None,
+            Term::Val(v) => Some(v),
+            Term::Var { .. } => None,
+        };
+        let mut h = hasher();
+        (&p.sensor, k, v).hash(&mut h);
+        h.finish()
+    })
 }
 
-fn content_key(s: &Schema) -> String {
-    let mut k = format!("{}|{}|", s.generalised, s.action);
-    for p in &s.pre {
-        k.push_str(&p.to_string());
-        k.push(';');
-    }
-    k.push('|');
-    for p in &s.post {
-        k.push_str(&p.to_string());
-        k.push(';');
-    }
-    k
+/// The hash of what makes two schemas the same experience: kind, action, pre and post.
+fn content_key(s: &Schema) -> u64 {
+    let mut h = hasher();
+    (s.generalised, &s.action, &s.pre, &s.post).hash(&mut h);
+    h.finish()
 }
 
 /// Action name plus the sensors and property names (not values) of pre and post, with the

@@ -361,6 +361,9 @@ impl Matcher {
         if limit == 0 {
             return Vec::new();
         }
+        if let Some(found) = self.quick(pats, ws, &b) {
+            return if found { vec![b] } else { Vec::new() };
+        }
         let a = Assignment::new(self, pats, ws, &b);
         if !a.feasible(0, &vec![false; ws.len()]) {
             return Vec::new();
@@ -375,6 +378,32 @@ impl Matcher {
         out.sort();
         out.dedup();
         out
+    }
+
+    /// The answer without building an assignment, where it is plain: for patterns whose every
+    /// variable `b` binds, placing each on the first free observation it matches succeeds (then
+    /// they are satisfied), or a pattern matches no observation at all (then they are not).
+    /// `None` when only a full assignment can tell.
+    fn quick(&self, pats: &[Pattern], ws: &[Observation], b: &Binding) -> Option<bool> {
+        let fixed = pats.iter().all(|p| {
+            p.props.values().all(|t| match t {
+                Term::Val(_) => true,
+                Term::Var { var, .. } => b.0.contains_key(var),
+            })
+        });
+        // Large states go through the indexed assignment instead of this scan.
+        if !fixed || pats.len() * ws.len() > 4096 {
+            return None;
+        }
+        let mut used = vec![false; ws.len()];
+        for p in pats {
+            match (0..ws.len()).find(|&i| !used[i] && self.admits(p, &ws[i], b)) {
+                Some(i) => used[i] = true,
+                None if ws.iter().any(|o| self.admits(p, o, b)) => return None,
+                None => return Some(false),
+            }
+        }
+        Some(true)
     }
 
     /// Whether every property of `pat` can hold in `obs` under some extension of `b`: constants
@@ -443,6 +472,9 @@ impl Matcher {
 
     /// Whether the world state satisfies all the patterns (≅, section 2.2.1's "match").
     pub fn satisfied(&self, pats: &[Pattern], ws: &[Observation], b: &Binding) -> bool {
+        if let Some(found) = self.quick(pats, ws, b) {
+            return found;
+        }
         let a = Assignment::new(self, pats, ws, b);
         if !a.feasible(0, &vec![false; ws.len()]) {
             return false;

@@ -1,0 +1,81 @@
+//! Big memories load, keep every schema and link as a small one does (issue 9): Experiment 2's
+//! learned schemas repeated over the cells.
+
+#[path = "../benches/support/memories.rs"]
+mod memories;
+
+use dps::agent::Memory;
+
+#[test]
+fn a_repeated_memory_saves_and_loads_back() {
+    let base = memories::exp2_memory();
+    let one: Memory = serde_json::from_value(base.clone()).expect("loads");
+    let learned = one.schemas().iter().filter(|s| !s.bootstrap).count();
+    let boot = one.schemas().len() - learned;
+    let t = std::time::Instant::now();
+    let big = memories::exp2_repeated_memory(
+        &base,
+        std::env::var("DPS_SCHEMAS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(3000),
+    );
+    eprintln!(
+        "loaded {} schemas in {:?}",
+        big.schemas().len(),
+        t.elapsed()
+    );
+    assert!(big.schemas().len() >= 3000 + boot);
+    // Saved and loaded again: the same schemas.
+    let t = std::time::Instant::now();
+    let text = serde_json::to_string(&big).expect("saves");
+    let again: Memory = serde_json::from_str(&text).expect("loads back");
+    eprintln!("saved and loaded again in {:?}", t.elapsed());
+    assert_eq!(again.schemas(), big.schemas());
+}
+
+#[test]
+fn links_through_the_indexes_are_the_pairwise_links() {
+    // Every pair of concrete schemas checked by the definition (s's predictions entail t's
+    // preconditions, and t would still change something) gives the graph loading builds.
+    use dps::agent::schema::{Binding, Matcher};
+    use dps::body::{Body, Observation};
+    let base = memories::exp2_memory();
+    let mem = memories::exp2_repeated_memory(&base, 400);
+    let s = memories::scenario("experiment-2-sim");
+    let world = dps::world::World::new(&s, 1);
+    let spec = world.spec().clone();
+    let m = Matcher::new(&spec, s.agent.tolerance);
+    let mut want = Vec::new();
+    let schemas = mem.schemas().to_vec();
+    for a in schemas.iter().filter(|a| !a.generalised) {
+        let obs: Vec<Observation> = a
+            .post
+            .iter()
+            .filter_map(|p| p.instantiate(&Binding::default()))
+            .collect();
+        for b in schemas
+            .iter()
+            .filter(|b| !b.generalised && !b.pre.is_empty())
+        {
+            if a.id != b.id
+                && !obs.is_empty()
+                && m.satisfied(&b.pre, &obs, &Binding::default())
+                && !m.satisfied(&b.post, &obs, &Binding::default())
+            {
+                want.push((a.id.to_string(), b.id.to_string()));
+            }
+        }
+    }
+    let agent = dps::agent::Agent::with_memory(s.agent.clone(), spec, mem);
+    let mut got: Vec<(String, String)> = agent
+        .graph()
+        .edges
+        .into_iter()
+        .map(|e| (e.from, e.to))
+        .collect();
+    got.sort();
+    want.sort();
+    assert!(!want.is_empty());
+    assert_eq!(got, want);
+}
