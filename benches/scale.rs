@@ -1,0 +1,183 @@
+//! Criterion benchmarks of issue 9's targets: step time against objects in the world, rule
+//! evaluation, memory load and save against size, time per execution along a long run, and
+//! RSS per schema. Each group keeps its own run time short (`sample_size(10)`, small
+//! measurement times); `DPS_BENCH_LONG` sets the longest run (default 10^4 executions).
+
+#[path = "support/memories.rs"]
+mod memories;
+
+use std::time::{Duration, Instant};
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+
+use dps::agent::{Agent, Memory};
+use dps::body::{ActionCall, Body};
+use dps::model::{self, Scenario, StageOp};
+use dps::world::World;
+
+/// A grid world with `n` objects (red and blue cubes), all in one cell or spread over the
+/// cells, and `rules` extra rules on `grasp` (each matching every object in the hand's cell).
+fn objects_scenario(n: usize, side: i64, one_cell: bool, rules: usize) -> Scenario {
+    let mut s = format!("dps 1\nuse std::grid\nuse std::senses\ngrid {side} x {side}\n");
+    s.push_str("body hand { at: (0, 0) }\n");
+    for i in 0..n as i64 {
+        let (x, y) = if one_cell {
+            (0, 0)
+        } else {
+            (i % side, (i / side) % side)
+        };
+        let c = if i % 2 == 0 { "red" } else { "blue" };
+        s.push_str(&format!(
+            "object o{i} {{ colour: {c}, shape: cube, feel: hard, at: ({x}, {y}) }}\n"
+        ));
+    }
+    for r in 0..rules {
+        s.push_str(&format!(
+            "rule extra{r}: on grasp when body b, object o at b.at, not o.held, no object p where p.held => set o.touchable = true\n"
+        ));
+    }
+    s.push_str("agent {\n  bootstrap reach(x, y) for cell(x, y) expect proprioception { x: x, y: y }\n  bootstrap grasp\n  bootstrap release\n}\nexperiment {\n  stage play { run 10 }\n}\n");
+    let path = std::env::temp_dir().join(format!(
+        "dps-bench-{}-{n}-{side}-{one_cell}-{rules}.dps",
+        std::process::id()
+    ));
+    std::fs::write(&path, s).expect("a temporary scenario");
+    let sc = model::load(&path).unwrap_or_else(|d| panic!("{d}"));
+    let _ = std::fs::remove_file(&path);
+    sc
+}
+
+fn objects(c: &mut Criterion) {
+    let mut group = c.benchmark_group("objects");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(3));
+    for (n, one) in [(10, false), (100, false), (1000, false), (1000, true)] {
+        let sc = objects_scenario(n, 20, one, 0);
+        let mut world = World::new(&sc, 1);
+        let mut agent = Agent::new(sc.agent.clone(), world.spec().clone());
+        // Warm up: the agent has learned a little before it is timed.
+        for _ in 0..5 {
+            agent.step(&mut world).expect("step");
+        }
+        let name = if one { "in one cell" } else { "spread" };
+        group.bench_with_input(BenchmarkId::new(format!("agent step, {name}"), n), &n, |b, _| {
+            b.iter(|| agent.step(&mut world).expect("step"))
+        });
+        let mut w = World::new(&sc, 1);
+        group.bench_with_input(BenchmarkId::new(format!("perceive, {name}"), n), &n, |b, _| {
+            b.iter(|| w.perceive().expect("perceive"))
+        });
+    }
+    group.finish();
+}
+
+fn rules(c: &mut Criterion) {
+    let mut group = c.benchmark_group("rules");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(3));
+    for (n, rules) in [(1000, 1), (1000, 100), (100, 100)] {
+        let sc = objects_scenario(n, 5, false, rules);
+        let mut world = World::new(&sc, 1);
+        let grasp = ActionCall::new("grasp", vec![]);
+        let release = ActionCall::new("release", vec![]);
+        group.bench_with_input(
+            BenchmarkId::new(format!("grasp+release, {rules} extra rules"), n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    world.perform(&grasp).expect("grasp");
+                    world.perform(&release).expect("release");
+                })
+            },
+        );
+    }
+    group.finish();
+}
+
+fn memory(c: &mut Criterion) {
+    let base = memories::exp2_memory();
+    let mut group = c.benchmark_group("memory");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(2));
+    for n in [100usize, 1_000, 10_000, 100_000] {
+        let text = serde_json::to_string(&memories::exp2_repeated(&base, n)).expect("json");
+        group.bench_with_input(BenchmarkId::new("load", n), &text, |b, text| {
+            b.iter(|| serde_json::from_str::<Memory>(text).expect("loads"))
+        });
+        let m: Memory = serde_json::from_str(&text).expect("loads");
+        group.bench_with_input(BenchmarkId::new("save", n), &m, |b, m| {
+            b.iter(|| serde_json::to_string(m).expect("saves"))
+        });
+    }
+    group.finish();
+    // RSS per schema: the resident set before and after holding a loaded 10^5 memory.
+    let text = serde_json::to_string(&memories::exp2_repeated(&base, 100_000)).expect("json");
+    let before = rss();
+    let m: Memory = serde_json::from_str(&text).expect("loads");
+    let after = rss();
+    println!(
+        "RSS: {} schemas hold {:.1} MB, {:.0} bytes per schema (JSON {:.0} bytes per schema)",
+        m.schemas().len(),
+        (after - before) as f64 / 1e6,
+        (after - before) as f64 / m.schemas().len() as f64,
+        text.len() as f64 / m.schemas().len() as f64
+    );
+    drop(m);
+}
+
+/// Resident set size in bytes, from /proc/self/statm (0 where there is none).
+fn rss() -> i64 {
+    let statm = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
+    let pages: i64 = statm
+        .split_whitespace()
+        .nth(1)
+        .and_then(|p| p.parse().ok())
+        .unwrap_or(0);
+    pages * 4096
+}
+
+/// Experiment 2's world played for a long time: the world is reset every 50 executions, so
+/// play goes on in the same world.
+fn long_run(c: &mut Criterion) {
+    let longest: u64 = std::env::var("DPS_BENCH_LONG")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10_000);
+    let sc = memories::scenario("experiment-2-sim");
+    let mut world = World::new(&sc, 1);
+    let mut agent = Agent::new(sc.agent.clone(), world.spec().clone());
+    let mut group = c.benchmark_group("long run");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(2));
+    let mut done = 0u64;
+    let mut mark = 1_000u64;
+    let start = Instant::now();
+    while mark <= longest {
+        let t = Instant::now();
+        let from = done;
+        while done < mark {
+            agent.step(&mut world).expect("step");
+            done += 1;
+            if done % 50 == 0 {
+                world.apply(&StageOp::ResetWorld).expect("reset");
+            }
+        }
+        println!(
+            "long run: executions {from}..{mark}: {:.1} µs per execution, RSS {:.1} MB, {} schemas, {} chains",
+            t.elapsed().as_secs_f64() * 1e6 / (mark - from) as f64,
+            rss() as f64 / 1e6,
+            agent.memory().schemas().len(),
+            agent.memory().chains().len()
+        );
+        let (mut a, mut w) = (agent.clone(), world.clone());
+        group.bench_function(BenchmarkId::new("step after executions", mark), |b| {
+            b.iter(|| a.step(&mut w).expect("step"))
+        });
+        mark *= 10;
+    }
+    println!("long run: {done} executions in {:?}", start.elapsed());
+    group.finish();
+}
+
+criterion_group!(benches, objects, rules, memory, long_run);
+criterion_main!(benches);
