@@ -158,7 +158,7 @@ fn long_run(c: &mut Criterion) {
         while done < mark {
             agent.step(&mut world).expect("step");
             done += 1;
-            if done % 50 == 0 {
+            if done.is_multiple_of(50) {
                 world.apply(&StageOp::ResetWorld).expect("reset");
             }
         }
