@@ -48,6 +48,7 @@ fn objects_scenario(n: usize, side: i64, one_cell: bool, rules: usize) -> Scenar
 }
 
 fn objects(c: &mut Criterion) {
+    rss_child();
     let mut group = c.benchmark_group("objects");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(3));
@@ -60,13 +61,17 @@ fn objects(c: &mut Criterion) {
             agent.step(&mut world).expect("step");
         }
         let name = if one { "in one cell" } else { "spread" };
-        group.bench_with_input(BenchmarkId::new(format!("agent step, {name}"), n), &n, |b, _| {
-            b.iter(|| agent.step(&mut world).expect("step"))
-        });
+        group.bench_with_input(
+            BenchmarkId::new(format!("agent step, {name}"), n),
+            &n,
+            |b, _| b.iter(|| agent.step(&mut world).expect("step")),
+        );
         let mut w = World::new(&sc, 1);
-        group.bench_with_input(BenchmarkId::new(format!("perceive, {name}"), n), &n, |b, _| {
-            b.iter(|| w.perceive().expect("perceive"))
-        });
+        group.bench_with_input(
+            BenchmarkId::new(format!("perceive, {name}"), n),
+            &n,
+            |b, _| b.iter(|| w.perceive().expect("perceive")),
+        );
     }
     group.finish();
 }
@@ -110,19 +115,47 @@ fn memory(c: &mut Criterion) {
         });
     }
     group.finish();
-    // RSS per schema: the resident set before and after holding a loaded 10^5 memory.
-    let text = serde_json::to_string(&memories::exp2_repeated(&base, 100_000)).expect("json");
+    // RSS per schema, measured in a fresh process (this one's heap is full of freed pages): the
+    // bench runs itself on a saved memory file and reports the resident set around the load.
+    for n in [10_000usize, 100_000] {
+        let path =
+            std::env::temp_dir().join(format!("dps-bench-rss-{}-{n}.json", std::process::id()));
+        let text = serde_json::to_string(&memories::exp2_repeated(&base, n)).expect("json");
+        std::fs::write(&path, &text).expect("a temporary memory");
+        let out = std::env::current_exe()
+            .ok()
+            .and_then(|exe| {
+                std::process::Command::new(exe)
+                    .env("DPS_BENCH_RSS_FILE", &path)
+                    .output()
+                    .ok()
+            })
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+            .unwrap_or_default();
+        println!(
+            "{out} (JSON {:.0} bytes per schema)",
+            text.len() as f64 / n as f64
+        );
+        let _ = std::fs::remove_file(&path);
+    }
+}
+
+/// In the child process of the RSS measurement: load the memory file, report, exit.
+fn rss_child() {
+    let Ok(path) = std::env::var("DPS_BENCH_RSS_FILE") else {
+        return;
+    };
+    let text = std::fs::read_to_string(&path).expect("the memory file");
     let before = rss();
     let m: Memory = serde_json::from_str(&text).expect("loads");
     let after = rss();
     println!(
-        "RSS: {} schemas hold {:.1} MB, {:.0} bytes per schema (JSON {:.0} bytes per schema)",
+        "RSS: {} schemas hold {:.1} MB, {:.0} bytes per schema",
         m.schemas().len(),
         (after - before) as f64 / 1e6,
-        (after - before) as f64 / m.schemas().len() as f64,
-        text.len() as f64 / m.schemas().len() as f64
+        (after - before) as f64 / m.schemas().len() as f64
     );
-    drop(m);
+    std::process::exit(0);
 }
 
 /// Resident set size in bytes, from /proc/self/statm (0 where there is none).
