@@ -48,7 +48,6 @@ fn objects_scenario(n: usize, side: i64, one_cell: bool, rules: usize) -> Scenar
 }
 
 fn objects(c: &mut Criterion) {
-    rss_child();
     let mut group = c.benchmark_group("objects");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(3));
@@ -170,8 +169,9 @@ fn rss() -> i64 {
 }
 
 /// Experiment 2's world played for a long time: the world is reset every 50 executions, so
-/// play goes on in the same world.
+/// play goes on in the same world. Runs first (it also hosts the RSS child, see `memory`).
 fn long_run(c: &mut Criterion) {
+    rss_child();
     let longest: u64 = std::env::var("DPS_BENCH_LONG")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -212,5 +212,6 @@ fn long_run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, objects, rules, memory, long_run);
+// The long run first, so that its RSS figures are not those of the big memories.
+criterion_group!(benches, long_run, objects, rules, memory);
 criterion_main!(benches);
