@@ -565,3 +565,60 @@ rule look_reports: on look when body b => emit seen { x: b.at.x, y: b.at.y }
     );
     assert_eq!(at(&w, "hand"), Some(serde_json::json!([2, 2])));
 }
+
+#[test]
+fn matches_keep_entity_order_with_cell_lookups_and_early_tests() {
+    // Pairs of objects sharing a cell, the first red, the second not held, and nothing held at
+    // all: binders read the cell index and the tests run early, but the observations come in
+    // entity order of the first binder, then of the second, as written.
+    let mut w = world(
+        r#"
+use std::grid
+use std::senses
+body hand { at: (0, 0) }
+object r1 { colour: red, shape: cube, at: (1, 1) }
+object b1 { colour: blue, shape: cube, at: (1, 1) }
+object r2 { colour: red, shape: ball, at: (2, 2) }
+object g { colour: green, shape: cube, at: (2, 2) }
+object b2 { colour: blue, shape: ball, at: (1, 1) }
+sensor pair for object o, object p at o.at, o.colour == red, not p.held, no object q where q.held { a: o.shape, b: p.colour }
+"#,
+    );
+    let pairs = |w: &mut World| -> Vec<(String, String)> {
+        let obs = w.perceive().unwrap_or_else(|e| panic!("{e}"));
+        of(&obs, "pair")
+            .iter()
+            .map(|o| (o.props["a"].to_string(), o.props["b"].to_string()))
+            .collect()
+    };
+    let want = |v: &[(&str, &str)]| -> Vec<(String, String)> {
+        v.iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect()
+    };
+    assert_eq!(
+        pairs(&mut w),
+        want(&[
+            ("cube", "red"),
+            ("cube", "blue"),
+            ("cube", "blue"),
+            ("ball", "red"),
+            ("ball", "green"),
+        ])
+    );
+    // Removed entities leave the cell; a held one is not a `p`, and then nothing matches.
+    w.apply(&StageOp::Remove("b1".into()))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        pairs(&mut w),
+        want(&[
+            ("cube", "red"),
+            ("cube", "blue"),
+            ("ball", "red"),
+            ("ball", "green")
+        ])
+    );
+    act(&mut w, "reach 2 2");
+    act(&mut w, "grasp");
+    assert!(pairs(&mut w).is_empty());
+}
