@@ -1164,37 +1164,27 @@ fn expr_node(cx: &Cx, p: P) -> Expr {
     }
 }
 
+/// `name: value` pairs of a `weights { }` or `model { }` block, each with its spans.
+fn named_values(cx: &Cx, p: P, span: Span) -> Vec<(Ident, (String, Span))> {
+    p.into_inner()
+        .map(|w| {
+            let mut it = w.into_inner();
+            let n = it
+                .next()
+                .map(|x| cx.ident(x))
+                .unwrap_or_else(|| empty_ident(span));
+            let v = it.next().map(|x| cx.text(x)).unwrap_or_default();
+            (n, v)
+        })
+        .collect()
+}
+
 fn agent_item(cx: &Cx, p: P) -> Option<AgentItem> {
     let span = cx.span(&p);
     Some(match p.as_rule() {
-        Rule::weights => AgentItem::Weights(
-            p.into_inner()
-                .map(|w| {
-                    let mut it = w.into_inner();
-                    let n = it
-                        .next()
-                        .map(|x| cx.ident(x))
-                        .unwrap_or_else(|| empty_ident(span));
-                    let v = it.next().map(|x| cx.text(x)).unwrap_or_default();
-                    (n, v)
-                })
-                .collect(),
-            span,
-        ),
+        Rule::weights => AgentItem::Weights(named_values(cx, p, span), span),
         Rule::excitation => AgentItem::Excitation(p.into_inner().next().map(|x| cx.ident(x))?),
-        Rule::readings => AgentItem::Readings(
-            p.into_inner()
-                .map(|r| {
-                    let mut it = r.into_inner();
-                    let n = it
-                        .next()
-                        .map(|x| cx.ident(x))
-                        .unwrap_or_else(|| empty_ident(span));
-                    let v = it.next().map(|x| cx.text(x)).unwrap_or_default();
-                    (n, v)
-                })
-                .collect(),
-        ),
+        Rule::readings => AgentItem::Readings(named_values(cx, p, span)),
         Rule::chain_limit => AgentItem::ChainLimit(p.into_inner().next().map(|x| cx.text(x))?),
         Rule::motor_program => {
             let nums: Vec<_> = p
