@@ -67,7 +67,10 @@ fn links_through_the_indexes_are_the_pairwise_links() {
             }
         }
     }
-    let agent = dps::agent::Agent::with_memory(s.agent.clone(), spec, mem);
+    // The definition above is `links: entail` (the `paper` preset); `enable` keeps a subset.
+    let mut config = s.agent.clone();
+    config.set_excitation(dps::agent::config::ExcitationModel::Paper);
+    let agent = dps::agent::Agent::with_memory(config, spec, mem);
     let mut got: Vec<(String, String)> = agent
         .graph()
         .edges
