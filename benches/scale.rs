@@ -103,7 +103,7 @@ fn memory(c: &mut Criterion) {
     let mut group = c.benchmark_group("memory");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(2));
-    for n in [100usize, 1_000, 10_000, 100_000] {
+    for &n in sizes(&[100usize, 1_000, 10_000, 100_000]) {
         let text = serde_json::to_string(&memories::exp2_repeated(&base, n)).expect("json");
         group.bench_with_input(BenchmarkId::new("load", n), &text, |b, text| {
             b.iter(|| serde_json::from_str::<Memory>(text).expect("loads"))
@@ -116,7 +116,7 @@ fn memory(c: &mut Criterion) {
     group.finish();
     // RSS per schema, measured in a fresh process (this one's heap is full of freed pages): the
     // bench runs itself on a saved memory file and reports the resident set around the load.
-    for n in [10_000usize, 100_000] {
+    for &n in sizes(&[10_000usize, 100_000]) {
         let path =
             std::env::temp_dir().join(format!("dps-bench-rss-{}-{n}.json", std::process::id()));
         let text = serde_json::to_string(&memories::exp2_repeated(&base, n)).expect("json");
@@ -175,7 +175,7 @@ fn long_run(c: &mut Criterion) {
     let longest: u64 = std::env::var("DPS_BENCH_LONG")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(10_000);
+        .unwrap_or(if measuring() { 10_000 } else { 1_000 });
     let sc = memories::scenario("experiment-2-sim");
     let mut world = World::new(&sc, 1);
     let mut agent = Agent::new(sc.agent.clone(), world.spec().clone());
@@ -213,5 +213,16 @@ fn long_run(c: &mut Criterion) {
 }
 
 // The long run first, so that its RSS figures are not those of the big memories.
+/// Whether criterion measures (`cargo bench` passes `--bench`); under `cargo test` each bench
+/// runs once as a smoke test, and the largest sizes would only cost CI minutes.
+fn measuring() -> bool {
+    std::env::args().any(|a| a == "--bench")
+}
+
+/// The sizes to run: all when measuring, the smallest one as a smoke test.
+fn sizes<T>(all: &[T]) -> &[T] {
+    if measuring() { all } else { &all[..1] }
+}
+
 criterion_group!(benches, long_run, objects, rules, memory);
 criterion_main!(benches);
