@@ -252,3 +252,18 @@ fn graph_prints_dot_and_json() {
     assert!(v["nodes"].as_array().is_some_and(|n| !n.is_empty()));
     assert!(v["chains"].as_array().is_some_and(|c| !c.is_empty()));
 }
+
+#[test]
+fn a_world_without_stages_is_a_diagnostic_not_a_silent_success() {
+    let world = tmp("no-stages.dps");
+    std::fs::write(
+        &world,
+        "dps 1\nuse std::grid\nuse std::senses\ngrid 3 x 3\nbody hand { at: (0, 0) }\n\
+         agent { bootstrap grasp }\n",
+    )
+    .unwrap_or_default();
+    let (code, _, err) = dps(&["run", world.to_str().unwrap_or_default()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("dps::run::no_stages"), "{err}");
+    assert!(err.contains("nothing to run"), "{err}");
+}

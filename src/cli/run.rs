@@ -34,6 +34,19 @@ impl OutputError {
     }
 }
 
+/// A world without stages: `dps run` would do nothing and say nothing.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+#[error("`{file}` has no experiment stages, so there is nothing to run")]
+#[diagnostic(
+    code(dps::run::no_stages),
+    help(
+        "add `experiment {{ stage play {{ at most 50 }} }}` (docs/language.md), or try the rules by hand with `dps simulate`"
+    )
+)]
+pub struct NoStages {
+    pub file: String,
+}
+
 pub fn run(args: &RunArgs) -> CmdResult {
     check_paths(args)?;
     let Prepared {
@@ -41,6 +54,12 @@ pub fn run(args: &RunArgs) -> CmdResult {
         config,
         memory,
     } = prepare::prepare(&args.file, &args.agent)?;
+    if scenario.stages.is_empty() {
+        return Err(NoStages {
+            file: args.file.display().to_string(),
+        }
+        .into());
+    }
     let mut scenario = scenario;
     scenario.stages = selected_stages(&scenario.stages, &args.stages)?;
     if let Some(name) = &args.hardware {
