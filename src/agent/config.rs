@@ -268,6 +268,12 @@ pub struct Readings {
     /// id order until the budget is spent; the rest are not candidates in that step.
     #[serde(default = "default_chain_budget")]
     pub chain_budget: u32,
+    /// The most chains kept that were found but never run (Alg. 2 stores every path it finds;
+    /// a never-run chain has no statistics, so forgetting it loses nothing but its id). The
+    /// ones found longest ago are forgotten first; found again, a chain gets a new id. Chains
+    /// that have run are always kept.
+    #[serde(default = "default_chain_store")]
+    pub chain_store: u32,
     pub ties: Ties,
     pub conditions: Conditions,
     pub links: Links,
@@ -297,6 +303,7 @@ impl Readings {
         failure: Failure::Chain,
         sit_out: 1,
         chain_budget: 100_000,
+        chain_store: 100_000,
         ties: Ties::Age,
         conditions: Conditions::World,
         links: Links::Entail,
@@ -316,6 +323,7 @@ impl Readings {
         failure: Failure::Chain,
         sit_out: 1,
         chain_budget: 100_000,
+        chain_store: 100_000,
         ties: Ties::Age,
         conditions: Conditions::World,
         links: Links::Entail,
@@ -334,7 +342,7 @@ impl Readings {
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 15] = [
+    pub const NAMES: [&'static str; 16] = [
         "similarity",
         "aim",
         "object_term",
@@ -347,6 +355,7 @@ impl Readings {
         "failure",
         "sit_out",
         "chain_budget",
+        "chain_store",
         "ties",
         "conditions",
         "links",
@@ -367,6 +376,7 @@ impl Readings {
             "failure" => Failure::NAMES,
             "sit_out" => &["1", "2", "3", "5", "10"],
             "chain_budget" => &["100", "1000", "2000", "10000", "100000"],
+            "chain_store" => &["1000", "10000", "100000", "1000000"],
             "ties" => Ties::NAMES,
             "conditions" => Conditions::NAMES,
             "links" => Links::NAMES,
@@ -389,6 +399,7 @@ impl Readings {
             "failure" => self.failure.name().into(),
             "sit_out" => self.sit_out.to_string(),
             "chain_budget" => self.chain_budget.to_string(),
+            "chain_store" => self.chain_store.to_string(),
             "ties" => self.ties.name().into(),
             "conditions" => self.conditions.name().into(),
             "links" => self.links.name().into(),
@@ -404,13 +415,13 @@ impl Readings {
                 expected: Readings::NAMES.to_vec(),
             });
         };
-        let numeric = name == "sit_out" || name == "chain_budget";
+        let numeric = name == "sit_out" || name == "chain_budget" || name == "chain_store";
         let bad = || ReadingError {
             message: format!(
                 "`{value}` is not a value of `{name}`; it takes {}",
                 if name == "sit_out" {
                     "a whole number of steps from 1 to 1000".to_string()
-                } else if name == "chain_budget" {
+                } else if name == "chain_budget" || name == "chain_store" {
                     "a whole number of chains from 1 to 1000000".to_string()
                 } else {
                     values
@@ -454,6 +465,14 @@ impl Readings {
                 &mut self.chain_budget,
                 bad,
             ),
+            "chain_store" => pick(
+                value
+                    .parse::<u32>()
+                    .ok()
+                    .filter(|n| (1..=1_000_000).contains(n)),
+                &mut self.chain_store,
+                bad,
+            ),
             "ties" => pick(Ties::from_name(value), &mut self.ties, bad),
             "conditions" => pick(Conditions::from_name(value), &mut self.conditions, bad),
             _ => pick(Links::from_name(value), &mut self.links, bad),
@@ -467,6 +486,10 @@ impl Readings {
             .map(|n| (*n, self.get(n).unwrap_or_default()))
             .collect()
     }
+}
+
+fn default_chain_store() -> u32 {
+    Readings::PAPER.chain_store
 }
 
 fn default_chain_budget() -> u32 {

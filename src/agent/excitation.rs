@@ -655,6 +655,7 @@ mod tests {
             last_run: 0,
             motor: false,
             failed_at: None,
+            seen: 0,
         };
         close(
             score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,

@@ -67,7 +67,7 @@ pub struct Stat {
 #[serde(from = "MemoryData", into = "MemoryData")]
 pub struct Memory {
     pub(crate) schemas: Vec<Schema>,
-    pub(crate) chains: Vec<Chain>,
+    pub(crate) chains: ChainStore,
     /// Completed time steps (an execution of a schema or a chain is one step).
     pub(crate) time: u64,
     pub(crate) stats: BTreeMap<StatKey, Stat>,
@@ -101,14 +101,12 @@ impl From<MemoryData> for Memory {
             s.id = SchemaId(i as u32);
         }
         let n = schemas.len();
-        let mut chains: Vec<Chain> = d
+        let chains: Vec<Chain> = d
             .chains
             .into_iter()
             .filter(|c| c.members.iter().all(|m| (m.0 as usize) < n))
             .collect();
-        for (i, c) in chains.iter_mut().enumerate() {
-            c.id = ChainId(i as u32);
-        }
+        let chains = ChainStore::from_saved(chains);
         let mut m = Memory {
             schemas,
             chains,
@@ -132,7 +130,7 @@ impl From<Memory> for MemoryData {
             time: m.time,
             location_props: m.location_props,
             schemas: m.schemas,
-            chains: m.chains,
+            chains: m.chains.into_vec(),
             stats: m.stats.into_iter().collect(),
         }
     }
@@ -176,6 +174,70 @@ pub(crate) struct Index {
     pub(crate) general_by_shape: BTreeMap<String, SchemaId>,
 }
 
+/// The chains the agent holds, by id. Ids are never reused: a forgotten chain found again is
+/// a new chain. Iterates in id order (outputs and snapshots depend on it).
+#[derive(Clone, Debug, Default)]
+pub struct ChainStore {
+    by_id: BTreeMap<ChainId, Chain>,
+    /// The next id to hand out.
+    next: u32,
+    /// The size at which the next sweep of never-run chains runs (0 at first: the first new
+    /// chain sweeps, with nothing to forget, and sets it from the readings).
+    high_water: usize,
+}
+
+impl ChainStore {
+    /// Saved chains keep their ids when they are strictly increasing (as dps saves them);
+    /// otherwise (a hand-edited file) they are renumbered by position.
+    fn from_saved(mut chains: Vec<Chain>) -> ChainStore {
+        let increasing = chains.windows(2).all(|w| w[0].id < w[1].id);
+        if !increasing {
+            for (i, c) in chains.iter_mut().enumerate() {
+                c.id = ChainId(i as u32);
+            }
+        }
+        let next = chains.last().map_or(0, |c| c.id.0 + 1);
+        let mut store = ChainStore {
+            next,
+            ..ChainStore::default()
+        };
+        for c in chains {
+            store.by_id.insert(c.id, c);
+        }
+        store
+    }
+
+    fn into_vec(self) -> Vec<Chain> {
+        self.by_id.into_values().collect()
+    }
+
+    /// The chains, in id order.
+    pub fn iter(&self) -> impl Iterator<Item = &Chain> {
+        self.by_id.values()
+    }
+
+    pub fn len(&self) -> usize {
+        self.by_id.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.by_id.is_empty()
+    }
+
+    /// Chains ever handed an id (kept or forgotten): how many paths the agent has found.
+    pub fn found(&self) -> u32 {
+        self.next
+    }
+}
+
+impl<'a> IntoIterator for &'a ChainStore {
+    type Item = &'a Chain;
+    type IntoIter = std::collections::btree_map::Values<'a, ChainId, Chain>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.by_id.values()
+    }
+}
+
 impl Default for Memory {
     fn default() -> Self {
         Memory::new(BTreeSet::new())
@@ -186,7 +248,7 @@ impl Memory {
     pub(crate) fn new(location_props: BTreeSet<String>) -> Memory {
         Memory {
             schemas: Vec::new(),
-            chains: Vec::new(),
+            chains: ChainStore::default(),
             time: 0,
             stats: BTreeMap::new(),
             location_props,
@@ -219,8 +281,9 @@ impl Memory {
         &self.schemas
     }
 
-    /// All chains found so far, by id.
-    pub fn chains(&self) -> &[Chain] {
+    /// The chains kept (every chain that has run, and the never-run ones the store keeps),
+    /// in id order.
+    pub fn chains(&self) -> &ChainStore {
         &self.chains
     }
 
@@ -237,12 +300,22 @@ impl Memory {
         &mut self.schemas[id.0 as usize]
     }
 
+    /// A chain the agent holds: one found this step or one that has run. A forgotten id is a
+    /// bug in the caller (ids come from `chain_for` in the same step).
     pub fn chain(&self, id: ChainId) -> &Chain {
-        &self.chains[id.0 as usize]
+        &self.chains.by_id[&id]
+    }
+
+    /// A chain by id, if it is still held (a never-run chain may have been forgotten).
+    pub fn get_chain(&self, id: ChainId) -> Option<&Chain> {
+        self.chains.by_id.get(&id)
     }
 
     pub(crate) fn chain_mut(&mut self, id: ChainId) -> &mut Chain {
-        &mut self.chains[id.0 as usize]
+        self.chains
+            .by_id
+            .get_mut(&id)
+            .expect("a chain id handed out this step is kept")
     }
 
     pub fn stat(&self, key: &StatKey) -> Option<&Stat> {
@@ -401,18 +474,19 @@ impl Memory {
                 }
             }
         }
+        // Each schema is linked once (when added, or once per schema on a rebuild), so these
+        // edges are new: `add_edge`, not petgraph's `update_edge`, which scans the node's edges
+        // and made loading quadratic in a schema's degree.
         let me = NodeIndex::new(id.0 as usize);
         for t in outs {
             let w = ChainStatics::of(&[self.schema(id), self.schema(SchemaId(t))]);
-            self.index
-                .graph
-                .update_edge(me, NodeIndex::new(t as usize), w);
+            self.index.graph.add_edge(me, NodeIndex::new(t as usize), w);
         }
         for src in ins {
             let w = ChainStatics::of(&[self.schema(SchemaId(src)), self.schema(id)]);
             self.index
                 .graph
-                .update_edge(NodeIndex::new(src as usize), me, w);
+                .add_edge(NodeIndex::new(src as usize), me, w);
         }
     }
 
@@ -480,22 +554,62 @@ impl Memory {
     }
 
     /// The chain with these members, registering it (Alg. 2, line 17) if it is new.
+    /// The chain with these members, registering it (Alg. 2, line 17) if it is new. Chains
+    /// found in this step are never forgotten in it; when the never-run chains outgrow
+    /// `readings.chain_store`, those found longest ago are forgotten (docs/model.md).
     pub(crate) fn chain_for(&mut self, members: &[SchemaId]) -> ChainId {
+        let now = self.time + 1;
         if let Some(&c) = self.index.chain_by_members.get(members) {
+            if let Some(chain) = self.chains.by_id.get_mut(&c) {
+                chain.seen = now;
+            }
             return c;
         }
-        let id = ChainId(self.chains.len() as u32);
-        self.chains.push(Chain {
+        if self.chains.by_id.len() >= self.chains.high_water {
+            self.forget_chains(now);
+        }
+        let id = ChainId(self.chains.next);
+        self.chains.next += 1;
+        self.chains.by_id.insert(
             id,
-            members: members.to_vec(),
-            activations: 0,
-            successes: 0,
-            last_run: 0,
-            motor: false,
-            failed_at: None,
-        });
+            Chain {
+                id,
+                members: members.to_vec(),
+                activations: 0,
+                successes: 0,
+                last_run: 0,
+                motor: false,
+                failed_at: None,
+                seen: now,
+            },
+        );
         self.index.chain_by_members.insert(members.to_vec(), id);
         id
+    }
+
+    /// Forget never-run chains not found in step `now`, those found longest ago first, down to
+    /// nine tenths of the store's limit; the next sweep comes a tenth of the limit later, so
+    /// the sorting is paid once per many new chains.
+    fn forget_chains(&mut self, now: u64) {
+        let limit = self.readings.chain_store.max(1) as usize;
+        let mut unrun: Vec<(u64, ChainId)> = self
+            .chains
+            .by_id
+            .values()
+            .filter(|c| c.activations == 0 && c.seen < now)
+            .map(|c| (c.seen, c.id))
+            .collect();
+        let keep = limit - limit / 10;
+        if unrun.len() > keep {
+            unrun.sort_unstable();
+            for (_, id) in &unrun[..unrun.len() - keep] {
+                if let Some(c) = self.chains.by_id.remove(id) {
+                    self.index.chain_by_members.remove(&c.members);
+                }
+            }
+        }
+        self.chains.high_water = self.chains.by_id.len() + limit / 10 + 1;
+        self.chains.high_water = self.chains.high_water.max(limit);
     }
 
     /// The keys an object perception is counted under for novelty and habituation (eqs. 2–5):
@@ -761,4 +875,88 @@ pub(crate) fn shape_key(s: &Schema, location: &BTreeSet<String>) -> String {
         k.push('|');
     }
     k
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn store_with_limit(limit: u32) -> Memory {
+        let mut m = Memory::default();
+        m.readings.chain_store = limit;
+        m
+    }
+
+    /// Chains are paths of schema ids; the store does not look at the schemas themselves.
+    fn path(i: u32) -> Vec<SchemaId> {
+        vec![SchemaId(i), SchemaId(i + 1)]
+    }
+
+    #[test]
+    fn never_run_chains_are_forgotten_oldest_first_and_run_ones_kept() {
+        let mut m = store_with_limit(10);
+        // Step 1: chain 0 is found and run.
+        let ran = m.chain_for(&path(0));
+        m.chain_mut(ran).activations = 1;
+        m.time = 1;
+        // Steps 2..=41: one new never-run chain each.
+        for step in 2..=41u32 {
+            m.chain_for(&path(step * 10));
+            m.time = u64::from(step);
+        }
+        let unrun = m.chains().iter().filter(|c| c.activations == 0).count();
+        // At most the limit plus a tenth of it between sweeps.
+        assert!(unrun <= 11, "kept {unrun} never-run chains");
+        assert!(unrun >= 9, "forgot too much: {unrun}");
+        assert!(m.get_chain(ran).is_some(), "a chain that ran is kept");
+        assert_eq!(m.chains().found(), 41);
+        // The newest are the ones kept.
+        let newest = m.index.chain_by_members.get(&path(410)).copied();
+        assert_eq!(newest, Some(ChainId(40)));
+        assert!(!m.index.chain_by_members.contains_key(&path(20)));
+        // Ids are never reused: found again, a forgotten path is a new chain.
+        let again = m.chain_for(&path(20));
+        assert_eq!(again, ChainId(41));
+    }
+
+    #[test]
+    fn chains_found_in_this_step_are_never_forgotten_in_it() {
+        let mut m = store_with_limit(5);
+        m.time = 7;
+        let ids: Vec<ChainId> = (0..50).map(|i| m.chain_for(&path(i * 10))).collect();
+        for id in ids {
+            assert!(
+                m.get_chain(id).is_some(),
+                "{id} found this step was forgotten"
+            );
+        }
+        // The next step's first new chain sweeps the old ones.
+        m.time = 8;
+        m.chain_for(&path(999));
+        assert!(m.chains().len() <= 6, "{} kept", m.chains().len());
+    }
+
+    #[test]
+    fn saved_chain_ids_survive_a_save_and_load() {
+        let mut m = store_with_limit(2);
+        for step in 0..6u32 {
+            m.chain_for(&path(step * 10));
+            m.time = u64::from(step + 1);
+        }
+        let kept: Vec<ChainId> = m.chains().iter().map(|c| c.id).collect();
+        assert!(
+            kept.len() < 6 && kept.first() != Some(&ChainId(0)),
+            "{kept:?}"
+        );
+        let back = ChainStore::from_saved(m.chains.clone().into_vec());
+        let ids: Vec<ChainId> = back.iter().map(|c| c.id).collect();
+        assert_eq!(ids, kept);
+        assert_eq!(back.found(), 6);
+        // A hand-edited file with ids out of order is renumbered by position.
+        let mut shuffled = m.chains.into_vec();
+        shuffled.reverse();
+        let back = ChainStore::from_saved(shuffled);
+        let ids: Vec<u32> = back.iter().map(|c| c.id.0).collect();
+        assert_eq!(ids, (0..kept.len() as u32).collect::<Vec<_>>());
+    }
 }
