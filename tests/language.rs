@@ -653,3 +653,90 @@ fn a_body_with_a_bad_position_is_still_a_body() {
         Err(d) => assert_eq!(d.codes(), ["dps::check::outside_grid"]),
     }
 }
+
+#[test]
+fn bootstraps_may_list_values_and_expand_them_in_order() {
+    let src = "use std::grid\nuse std::senses\n\
+               action push(dir: {left, right, up, down}, force: int -2..2)\n\
+               agent { bootstrap push(d, f) for d in {right, left}, f in {-1, 1} }";
+    let s = load_str("t.dps", src).unwrap_or_else(|d| panic!("{d}"));
+    let calls: Vec<String> = s
+        .agent
+        .bootstrap
+        .iter()
+        .map(|b| b.action.to_string())
+        .collect();
+    // Generators left to right, each in the order written.
+    assert_eq!(
+        calls,
+        [
+            "push right -1",
+            "push right 1",
+            "push left -1",
+            "push left 1"
+        ]
+    );
+}
+
+#[test]
+fn a_range_for_a_symbol_parameter_says_to_list_the_symbols() {
+    let src = "use std::grid\naction push(hand: {left, right})\n\
+               agent { bootstrap push(h) for h in 0..1 }";
+    let d = load_str("t.dps", src).unwrap_err();
+    assert_eq!(d.codes(), ["dps::check::type"]);
+    let p = &d.problems[0];
+    assert!(
+        p.message.contains("`h` is a whole number")
+            && p.message.contains("parameter `hand` of `push` takes a symbol"),
+        "{}",
+        p.message
+    );
+    assert_eq!(
+        p.help.as_deref(),
+        Some("`hand` is one of `left`, `right`: list the values, e.g. `for h in {left, right}`")
+    );
+    // A value the parameter does not take is named, with the parameter and the action.
+    let src = "use std::grid\naction push(hand: {left, right})\n\
+               agent { bootstrap push(h) for h in {left, middle} }";
+    let d = load_str("t.dps", src).unwrap_err();
+    assert_eq!(d.codes(), ["dps::check::range"]);
+    assert!(
+        d.problems[0]
+            .message
+            .contains("`h` is `middle`, which does not fit parameter `hand` of `push`"),
+        "{}",
+        d.problems[0].message
+    );
+    // Mixed and repeated values.
+    for (set, code) in [
+        ("{left, 1}", "dps::check::type"),
+        ("{left, left}", "dps::check::duplicate"),
+    ] {
+        let src = format!(
+            "use std::grid\naction push(hand: {{left, right}})\nagent {{ bootstrap push(h) for h in {set} }}"
+        );
+        assert_eq!(load_str("t.dps", &src).unwrap_err().codes(), [code], "{set}");
+    }
+}
+
+#[test]
+fn the_grid_is_read_as_width_height_and_inside() {
+    let base = "use std::grid\nbody hand { at: (0, 0) }\naction a\n";
+    for (rule, code) in [
+        ("rule r: on a when body b, grid => remove b", "dps::check::type"),
+        ("rule r: on a when body b, grid.depth > 1 => remove b", "dps::check::unknown_property"),
+        ("rule r: on a when body b, inside(1, 2, 3) => remove b", "dps::check::arity"),
+        ("rule r: on a when body b, inside(b) => remove b", "dps::check::type"),
+    ] {
+        let d = load_str("t.dps", &format!("{base}{rule}")).unwrap_err();
+        assert_eq!(d.codes(), [code], "{rule}");
+    }
+    let ok = format!(
+        "{base}rule r: on a when body b, inside(b.at), inside(grid.width - 1, grid.height - 1), \
+         not inside(grid.width, 0), not inside(-1, 0) => remove b"
+    );
+    let s = load_str("t.dps", &ok).unwrap_or_else(|d| panic!("{d}"));
+    let mut w = dps::world::World::new(&s, 0);
+    w.perform(&ActionCall::new("a", vec![])).unwrap();
+    assert!(!w.state().contains_key("hand"), "every test held on a 5 x 5 grid");
+}

@@ -2,14 +2,15 @@
 //! at 80 columns, so that the wording of each is reviewed in its snapshot.
 //!
 //! A first line `// do: a; b` runs those actions on the world after the file checks (for the
-//! diagnostics of `dps simulate` and of the world at run time).
+//! diagnostics of `dps simulate` and of the world at run time; a blocked action shows its
+//! `dps::world::blocked` note).
 
 use std::path::Path;
 
 use dps::body::Body;
 use dps::cli::{ErrorFormat, render};
 use dps::model::load;
-use dps::world::{World, parse_action};
+use dps::world::{Outcome, World, parse_action};
 
 fn run(path: &Path) -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -37,9 +38,17 @@ fn run(path: &Path) -> String {
                         break;
                     }
                 };
-                if let Err(e) = w.perform(&call) {
-                    out.push_str(&render(&*e, ErrorFormat::Plain, false, 80));
-                    break;
+                match w.perform(&call) {
+                    Err(e) => {
+                        out.push_str(&render(&*e, ErrorFormat::Plain, false, 80));
+                        break;
+                    }
+                    // Not an error: what `dps simulate` and the trace say of the action.
+                    Ok(Outcome::Blocked(p)) => {
+                        out.push_str(&render(&*p, ErrorFormat::Plain, false, 80));
+                        break;
+                    }
+                    Ok(Outcome::Done) => {}
                 }
             }
         }

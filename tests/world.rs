@@ -622,3 +622,72 @@ sensor pair for object o, object p at o.at, o.colour == red, not p.held, no obje
     act(&mut w, "grasp");
     assert!(pairs(&mut w).is_empty());
 }
+
+/// A pushing world: the hand moves one cell and pushes the crate in front of it.
+const PUSH: &str = r#"
+use std::entities
+use std::senses
+grid 3 x 1
+body hand { at: (0, 0) }
+object crate { colour: brown, shape: cube, at: (1, 0) }
+action push
+rule push_moves_hand: on push when body b => set b.at = (b.at.x + 1, b.at.y)
+rule push_moves_crate: on push when body b, object o at (b.at.x + 1, b.at.y)
+  => set o.at = (o.at.x + 1, o.at.y)
+"#;
+
+#[test]
+fn an_effect_off_the_grid_blocks_the_action_and_changes_nothing() {
+    let mut w = world(PUSH);
+    let push = ActionCall::new("push", vec![]);
+    // The first push fits: the crate goes to the last cell, the hand follows.
+    assert_eq!(w.act(&push).unwrap(), dps::body::Performed::Done);
+    assert_eq!(at(&w, "crate"), Some(serde_json::json!([2, 0])));
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([1, 0])));
+    let before = w.state();
+    let seen = w.perceive().unwrap();
+    // The second would push the crate off the grid: blocked, the hand does not move either.
+    match w.act(&push).unwrap() {
+        dps::body::Performed::Refused(why) => {
+            assert!(why.contains("blocked"), "{why}");
+            assert!(why.contains("`crate` to `(3, 0)`"), "{why}");
+        }
+        other => panic!("expected a blocked push, got {other:?}"),
+    }
+    assert_eq!(w.state(), before);
+    assert_eq!(w.perceive().unwrap(), seen, "the agent perceives the world unchanged");
+    // `perform` says the same, with the rule's span.
+    match w.perform(&push).unwrap() {
+        dps::world::Outcome::Blocked(p) => {
+            assert_eq!(p.code, "dps::world::blocked");
+            assert!(p.span().is_some());
+        }
+        dps::world::Outcome::Done => panic!("pushing off the grid went through"),
+    }
+}
+
+#[test]
+fn rules_read_the_grid_and_a_guarded_push_is_never_blocked() {
+    let guarded = PUSH
+        .replace(
+            "on push when body b =>",
+            "on push when body b, inside(b.at.x + 2, b.at.y) =>",
+        )
+        .replace(
+            "object o at (b.at.x + 1, b.at.y)\n",
+            "object o at (b.at.x + 1, b.at.y), inside((o.at.x + 1, o.at.y))\n",
+        );
+    let mut w = world(&guarded);
+    let push = ActionCall::new("push", vec![]);
+    assert_eq!(w.act(&push).unwrap(), dps::body::Performed::Done);
+    // Now neither rule fires: the push does nothing, and is not blocked.
+    assert_eq!(w.act(&push).unwrap(), dps::body::Performed::Done);
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([1, 0])));
+    assert_eq!(at(&w, "crate"), Some(serde_json::json!([2, 0])));
+    // `grid.width` and `grid.height` are the declared sides.
+    let corner = "use std::entities\ngrid 4 x 3\nbody hand { at: (0, 0) }\naction corner\n\
+                  rule r: on corner when body b => set b.at = (grid.width - 1, grid.height - 1)";
+    let mut w = world(corner);
+    act(&mut w, "corner");
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([3, 2])));
+}

@@ -3,7 +3,7 @@
 
 use super::{CmdResult, Failure};
 use crate::body::Body;
-use crate::world::{World, parse_action};
+use crate::world::{Outcome, World, parse_action};
 
 pub fn run(args: &super::SimulateArgs) -> CmdResult {
     let scenario = crate::model::load(&args.file).map_err(|d| Failure::Diagnostics(d.into()))?;
@@ -23,10 +23,13 @@ pub fn run(args: &super::SimulateArgs) -> CmdResult {
     println!("initially");
     print_state(&mut world)?;
     for c in &calls {
-        world
+        let outcome = world
             .perform(c)
             .map_err(|p| Failure::Diagnostics(vec![miette::Report::new(*p)]))?;
-        println!("\nafter {c}");
+        match outcome {
+            Outcome::Done => println!("\nafter {c}"),
+            Outcome::Blocked(p) => println!("\nafter {c}: blocked, nothing changed ({})", p.message),
+        }
         print_state(&mut world)?;
     }
     Ok(())

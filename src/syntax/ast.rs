@@ -242,6 +242,8 @@ pub enum ExprKind {
     /// `e.prop` (`o.at.x` is two of them).
     Field(Box<Expr>, Ident),
     Call(Ident, Vec<Expr>),
+    /// `grid`: the world's grid, whose `width` and `height` rules may read.
+    Grid,
     Tuple(Vec<Expr>),
     Not(Box<Expr>),
     Neg(Box<Expr>),
@@ -283,6 +285,8 @@ pub enum AgentItem {
 pub enum Generator {
     Cell(Ident, Ident, Span),
     Range(Ident, RangeLit),
+    /// `v in {a, b, c}`: the listed values, in order.
+    Set(Ident, Vec<Literal>, Span),
 }
 
 #[derive(Clone, Debug)]

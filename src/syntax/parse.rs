@@ -1042,7 +1042,7 @@ fn expr_node(cx: &Cx, p: P) -> Expr {
     // grammar build no nodes of their own.
     let leaf = matches!(
         p.as_rule(),
-        Rule::number | Rule::boolean | Rule::ident | Rule::call | Rule::tuple
+        Rule::number | Rule::boolean | Rule::ident | Rule::call | Rule::tuple | Rule::grid_ref
     );
     let n = cx.nodes.get() + usize::from(leaf);
     cx.nodes.set(n);
@@ -1130,6 +1130,10 @@ fn expr_node(cx: &Cx, p: P) -> Expr {
         },
         Rule::ident => Expr {
             kind: ExprKind::Name(p.as_str().to_string()),
+            span,
+        },
+        Rule::grid_ref => Expr {
+            kind: ExprKind::Grid,
             span,
         },
         Rule::call => {
@@ -1229,6 +1233,17 @@ fn agent_item(cx: &Cx, p: P) -> Option<AgentItem> {
                                     .map(|x| cx.ident(x))
                                     .unwrap_or_else(|| empty_ident(gs));
                                 generators.push(Generator::Cell(a, b, gs));
+                            } else if g.as_rule() == Rule::set_gen {
+                                let mut it = g.into_inner();
+                                let a = it
+                                    .next()
+                                    .map(|x| cx.ident(x))
+                                    .unwrap_or_else(|| empty_ident(gs));
+                                let values = it
+                                    .filter(|x| x.as_rule() == Rule::literal)
+                                    .map(|x| literal(cx, x))
+                                    .collect();
+                                generators.push(Generator::Set(a, values, gs));
                             } else {
                                 let mut it = g.into_inner();
                                 let a = it

@@ -59,6 +59,17 @@ pub struct World {
 /// Why the world could not do what it was asked.
 pub type WorldError = Box<Problem>;
 
+/// What became of one action the world was asked to do.
+#[derive(Clone, Debug)]
+pub enum Outcome {
+    /// The rules' effects were applied.
+    Done,
+    /// An effect would have moved something off the grid: the action is blocked, as a push
+    /// against a wall is, and nothing changed. The problem (`dps::world::blocked`) says which
+    /// rule and where; the agent perceives the unchanged world and learns from it.
+    Blocked(Box<Problem>),
+}
+
 impl World {
     /// The world in its initial state; `seed` drives sensor noise (same seed, same readings).
     pub fn new(scenario: &Scenario, seed: u64) -> World {
@@ -591,8 +602,10 @@ struct Change {
 
 impl World {
     /// Run one checked call: match the rules, detect conflicts, apply.
-    fn step(&mut self, call: &ActionCall) -> Result<(), WorldError> {
+    fn step(&mut self, call: &ActionCall) -> Result<Outcome, WorldError> {
         let mut sets: Vec<Change> = Vec::new();
+        // The first effect that would leave the grid: the whole action is then blocked.
+        let mut blocked: Option<Box<Problem>> = None;
         // (entity, property) → the first change of it: every later one agrees with it.
         let mut first_set: HashMap<(usize, String), usize> = HashMap::new();
         let mut removes: Vec<usize> = Vec::new();
@@ -621,6 +634,11 @@ impl World {
                                 continue;
                             };
                             let v = coerce(v, self.model.properties.get(prop).map(|p| p.ty));
+                            if blocked.is_none()
+                                && let Some(b) = self.off_grid(&v, t, &r.name, &call.to_string(), *span)
+                            {
+                                blocked = Some(b);
+                            }
                             if let Some(err) = self.check_value(prop, &v, t, &r.name, *span) {
                                 failure.get_or_insert(err);
                                 continue;
@@ -671,6 +689,9 @@ impl World {
             return Err(f);
         }
         self.emitted.clear();
+        if let Some(b) = blocked {
+            return Ok(Outcome::Blocked(b));
+        }
         // Emitted observations report the world as the rules saw it: before the step.
         for (sensor, fields, env) in emits {
             let o = self.observe(&sensor, false, &fields, &env);
@@ -688,11 +709,42 @@ impl World {
             self.entities[t].present = false;
         }
         self.reindex();
-        Ok(())
+        Ok(Outcome::Done)
     }
 
-    /// A value a rule is about to set must fit the property (a position inside the grid, a
-    /// number inside its range).
+    /// A position off the grid blocks the action (`dps::world::blocked`): what a push against
+    /// the edge of the table does.
+    fn off_grid(
+        &self,
+        v: &Val,
+        entity: usize,
+        rule: &str,
+        action: &str,
+        span: Span,
+    ) -> Option<Box<Problem>> {
+        let Val::Position(x, y) = v else {
+            return None;
+        };
+        if (0..self.model.width).contains(x) && (0..self.model.height).contains(y) {
+            return None;
+        }
+        let name = &self.entities[entity].def.name;
+        Some(Box::new(
+            Problem::at(
+                "dps::world::blocked",
+                format!(
+                    "`{action}` is blocked: rule `{rule}` would move `{name}` to `({x}, {y})`, outside the {} x {} grid",
+                    self.model.width, self.model.height
+                ),
+                span,
+                "this effect",
+            )
+            .help("nothing changed; the agent perceives the world as it was. To avoid the attempt, guard the rule with `inside(x, y)`")
+            .resolve(&self.sources),
+        ))
+    }
+
+    /// A number a rule is about to set must fit the property's range.
     fn check_value(
         &self,
         prop: &str,
@@ -702,23 +754,6 @@ impl World {
         span: Span,
     ) -> Option<WorldError> {
         let name = &self.entities[entity].def.name;
-        if let Val::Position(x, y) = v
-            && (!(0..self.model.width).contains(x) || !(0..self.model.height).contains(y))
-        {
-            return Some(Box::new(
-                Problem::at(
-                    "dps::world::outside_grid",
-                    format!("rule `{rule}` moves `{name}` to `({x}, {y})`, outside the grid"),
-                    span,
-                    "this effect",
-                )
-                .help(format!(
-                    "keep positions inside the {} x {} grid",
-                    self.model.width, self.model.height
-                ))
-                .resolve(&self.sources),
-            ));
-        }
         if let (Some((lo, hi)), Some(x)) = (
             self.model.properties.get(prop).and_then(|p| p.range),
             v.as_f64(),
@@ -759,7 +794,7 @@ impl World {
 
     /// Carry out one action, with the world's own diagnostic on failure (what `dps simulate`
     /// prints); [`Body::act`] wraps the same in a [`BodyError`].
-    pub fn perform(&mut self, call: &ActionCall) -> Result<(), WorldError> {
+    pub fn perform(&mut self, call: &ActionCall) -> Result<Outcome, WorldError> {
         check_call(&self.spec, call).map_err(Box::new)?;
         self.step(call)
     }
@@ -795,9 +830,12 @@ impl Body for World {
                 BodyError::new(p.message.clone()).with_help(p.help.clone().unwrap_or_default())
             );
         }
-        self.step(call).map_err(|p| {
+        let outcome = self.step(call).map_err(|p| {
             BodyError::from_diagnostic(format!("the world could not carry out `{call}`"), *p)
         })?;
-        Ok(Performed::Done)
+        Ok(match outcome {
+            Outcome::Done => Performed::Done,
+            Outcome::Blocked(p) => Performed::Refused(p.message),
+        })
     }
 }

@@ -243,28 +243,23 @@ impl Checker<'_> {
             );
             return;
         }
-        // Generator variables and their values.
-        let mut vars: Vec<(String, Vec<i64>)> = Vec::new();
-        let mut tuples: Vec<Vec<i64>> = vec![vec![]];
+        // Generator variables (name, type) and the tuples of their values, in expansion order.
+        let mut vars: Vec<(String, Ty)> = Vec::new();
+        let mut tuples: Vec<Vec<body::Value>> = vec![vec![]];
         for g in &b.generators {
-            match g {
+            // The values of this generator, one or two variables each.
+            let values: Vec<Vec<body::Value>> = match g {
                 ast::Generator::Cell(x, y, _) => {
-                    vars.push((x.name.clone(), vec![]));
-                    vars.push((y.name.clone(), vec![]));
+                    vars.push((x.name.clone(), Ty::Int));
+                    vars.push((y.name.clone(), Ty::Int));
                     // Column by column (x outer): the order is the bootstrap schemas' age, which
                     // breaks excitation ties (docs/model.md, docs/language.md).
-                    let mut next = Vec::new();
-                    for t in &tuples {
-                        for xx in 0..self.width {
-                            for yy in 0..self.height {
-                                let mut t2 = t.clone();
-                                t2.push(xx);
-                                t2.push(yy);
-                                next.push(t2);
-                            }
-                        }
-                    }
-                    tuples = next;
+                    (0..self.width)
+                        .flat_map(|xx| {
+                            (0..self.height)
+                                .map(move |yy| vec![body::Value::Int(xx), body::Value::Int(yy)])
+                        })
+                        .collect()
                 }
                 ast::Generator::Range(v, r) => {
                     let Some((lo, hi)) = self.range(r) else {
@@ -278,23 +273,24 @@ impl Checker<'_> {
                                 r.span,
                                 "range",
                             )
-                            .help("write e.g. `x in 0..4`"),
+                            .help("write e.g. `x in 0..4`, or list values: `h in {left, right}`"),
                         );
                         return;
                     }
-                    vars.push((v.name.clone(), vec![]));
-                    let mut next = Vec::new();
-                    for t in &tuples {
-                        for i in lo as i64..=hi as i64 {
-                            let mut t2 = t.clone();
-                            t2.push(i);
-                            next.push(t2);
-                        }
-                    }
-                    tuples = next;
+                    vars.push((v.name.clone(), Ty::Int));
+                    (lo as i64..=hi as i64)
+                        .map(|i| vec![body::Value::Int(i)])
+                        .collect()
                 }
-            }
-            if tuples.len() > 100_000 {
+                ast::Generator::Set(v, items, _) => {
+                    let Some((ty, values)) = self.generator_set(items) else {
+                        return;
+                    };
+                    vars.push((v.name.clone(), ty));
+                    values.into_iter().map(|x| vec![x]).collect()
+                }
+            };
+            if tuples.len().saturating_mul(values.len()) > 100_000 {
                 self.problems.push(
                     Problem::at(
                         "dps::check::range",
@@ -306,9 +302,18 @@ impl Checker<'_> {
                 );
                 return;
             }
+            let mut next = Vec::with_capacity(tuples.len() * values.len());
+            for t in &tuples {
+                for v in &values {
+                    let mut t2 = t.clone();
+                    t2.extend(v.iter().cloned());
+                    next.push(t2);
+                }
+            }
+            tuples = next;
         }
         let scope = Scope {
-            params: vars.iter().map(|(n, _)| (n.clone(), Ty::Int)).collect(),
+            params: vars.clone(),
             ..Scope::default()
         };
         let args: Vec<Option<Expr>> = b.args.iter().map(|a| self.expr(a, &scope)).collect();
@@ -386,24 +391,78 @@ impl Checker<'_> {
             return;
         }
         let args: Vec<Expr> = args.into_iter().flatten().collect();
+        let mut mistyped = false;
+        for ((a, src), p) in args.iter().zip(&b.args).zip(&spec.params) {
+            let fits = match &p.kind {
+                ParamKind::Int { .. } => a.ty == Ty::Int,
+                ParamKind::Float { .. } => numeric(a.ty),
+                ParamKind::Sym { .. } => a.ty == Ty::Symbol,
+                ParamKind::Bool => a.ty == Ty::Bool,
+            };
+            if fits {
+                continue;
+            }
+            mistyped = true;
+            let text = self.sources.text(src.span).to_string();
+            let want = param_ty(&p.kind);
+            let help = match &p.kind {
+                ParamKind::Sym { choices } => format!(
+                    "`{}` is {}: list the values, e.g. `for {} in {{{}}}`",
+                    p.name,
+                    p.kind.describe(),
+                    generator_of(a, &vars).unwrap_or("v"),
+                    choices.join(", ")
+                ),
+                k => format!("`{}` is {}", p.name, k.describe()),
+            };
+            self.problems.push(
+                Problem::at(
+                    "dps::check::type",
+                    format!(
+                        "bootstrap argument `{text}` is a {}, but parameter `{}` of `{}` takes a {want}",
+                        a.ty, p.name, spec.name
+                    ),
+                    src.span,
+                    format!("a {}", a.ty),
+                )
+                .help(help),
+            );
+        }
+        if mistyped {
+            return;
+        }
         let mut reported = false;
         for t in &tuples {
-            let env: Vec<body::Value> = t.iter().map(|i| body::Value::Int(*i)).collect();
+            let env: &[body::Value] = t;
             let mut call_args = Vec::new();
             for (a, p) in args.iter().zip(&spec.params) {
-                let v =
-                    crate::world::eval_param_expr(a, &env).and_then(|v| to_body_value(&v, &p.kind));
-                match v {
+                let value = crate::world::eval_param_expr(a, env);
+                match value.as_ref().and_then(|v| to_body_value(v, &p.kind)) {
                     Some(v) => call_args.push(v),
                     None => {
                         if !reported {
+                            let when: Vec<String> = vars
+                                .iter()
+                                .zip(env)
+                                .map(|((n, _), v)| format!("{n} = {v}"))
+                                .collect();
+                            let when = if when.is_empty() || generator_of(a, &vars).is_some() {
+                                String::new()
+                            } else {
+                                format!(" when {}", when.join(", "))
+                            };
+                            let gives = match &value {
+                                Some(v) => format!("is `{v}`{when}"),
+                                None => format!("cannot be computed{when}"),
+                            };
                             self.problems.push(
                                 Problem::at(
                                     "dps::check::range",
                                     format!(
-                                        "bootstrap argument `{}` does not fit parameter `{}`",
-                                        a_text(a),
-                                        p.name
+                                        "bootstrap argument `{}` {gives}, which does not fit parameter `{}` of `{}`",
+                                        self.sources.text(a.span),
+                                        p.name,
+                                        spec.name
                                     ),
                                     a.span,
                                     format!("must be {}", p.kind.describe()),
@@ -424,7 +483,7 @@ impl Checker<'_> {
             for (sensor, body, fields) in &patterns {
                 let mut props = BTreeMap::new();
                 for (n, e, as_float) in fields {
-                    let v = crate::world::eval_param_expr(e, &env).map(|v| match v {
+                    let v = crate::world::eval_param_expr(e, env).map(|v| match v {
                         Val::Int(i) if *as_float => Val::Float(i as f64),
                         v => v,
                     });
@@ -450,9 +509,93 @@ fn round9(x: f64) -> f64 {
     (x * 1e9).round() / 1e9
 }
 
-fn a_text(e: &Expr) -> String {
-    match &e.kind {
-        ExprKind::Lit(v) => v.to_string(),
-        _ => "this".into(),
+/// The generator variable an argument is, if it is one (for the help of a mistyped argument).
+fn generator_of<'a>(a: &Expr, vars: &'a [(String, Ty)]) -> Option<&'a str> {
+    match &a.kind {
+        ExprKind::Param(i) => vars.get(*i).map(|(n, _)| n.as_str()),
+        _ => None,
+    }
+}
+
+impl Checker<'_> {
+    /// The values of `v in {a, b, c}`: all of one type, none twice.
+    fn generator_set(&mut self, items: &[ast::Literal]) -> Option<(Ty, Vec<body::Value>)> {
+        let mut ty: Option<(Ty, Span)> = None;
+        let mut values: Vec<body::Value> = Vec::new();
+        let mut ok = true;
+        for it in items {
+            let (t, v) = match &it.kind {
+                ast::LiteralKind::Symbol(s) => (Ty::Symbol, body::Value::Sym(s.clone())),
+                ast::LiteralKind::Bool(b) => (Ty::Bool, body::Value::Bool(*b)),
+                ast::LiteralKind::Number(n) => match n.parse::<i64>() {
+                    Ok(i) => (Ty::Int, body::Value::Int(i)),
+                    Err(_) => match num(n) {
+                        Some(f) => (Ty::Float, body::Value::Float(f)),
+                        None => {
+                            self.problems.push(
+                                Problem::at(
+                                    "dps::check::number",
+                                    format!("`{n}` is not a usable number"),
+                                    it.span,
+                                    "out of range",
+                                )
+                                .help("use a finite number that fits in 64 bits"),
+                            );
+                            ok = false;
+                            continue;
+                        }
+                    },
+                },
+                ast::LiteralKind::Position(..) => {
+                    self.problems.push(
+                        Problem::at(
+                            "dps::check::type",
+                            "a generator cannot list positions",
+                            it.span,
+                            "a position",
+                        )
+                        .help("use `for cell(x, y)`, or list the coordinates separately"),
+                    );
+                    ok = false;
+                    continue;
+                }
+            };
+            match ty {
+                Some((first, fspan)) if first != t => {
+                    self.problems.push(
+                        Problem::at(
+                            "dps::check::type",
+                            format!("a generator lists values of one type, not a {first} and a {t}"),
+                            it.span,
+                            format!("a {t}"),
+                        )
+                        .label(fspan, format!("a {first}"))
+                        .help("list values of one type, e.g. `{left, right}` or `{-1, 1}`"),
+                    );
+                    ok = false;
+                    continue;
+                }
+                None => ty = Some((t, it.span)),
+                _ => {}
+            }
+            if values.contains(&v) {
+                self.problems.push(
+                    Problem::at(
+                        "dps::check::duplicate",
+                        format!("`{v}` is listed twice"),
+                        it.span,
+                        "listed again",
+                    )
+                    .help("list each value once"),
+                );
+                ok = false;
+                continue;
+            }
+            values.push(v);
+        }
+        match ty {
+            Some((t, _)) if ok => Some((t, values)),
+            _ => None,
+        }
     }
 }

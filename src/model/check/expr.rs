@@ -166,6 +166,37 @@ impl Checker<'_> {
                     mk(ExprKind::Lit(Val::Symbol(n.clone())), Ty::Symbol)
                 }
             }
+            ast::ExprKind::Grid => {
+                self.problems.push(
+                    Problem::at(
+                        "dps::check::type",
+                        "`grid` is not a value",
+                        span,
+                        "the grid",
+                    )
+                    .help("read its size: `grid.width`, `grid.height`; test a cell with `inside(x, y)`"),
+                );
+                None
+            }
+            ast::ExprKind::Field(base, field) if matches!(base.kind, ast::ExprKind::Grid) => {
+                match field.name.as_str() {
+                    "width" => mk(ExprKind::Lit(Val::Int(self.width)), Ty::Int),
+                    "height" => mk(ExprKind::Lit(Val::Int(self.height)), Ty::Int),
+                    other => {
+                        let p = Problem::at(
+                            "dps::check::unknown_property",
+                            format!("the grid has no `{other}`"),
+                            field.span,
+                            "not a side of the grid",
+                        );
+                        let p = did_you_mean(p, other, ["width", "height"].into_iter());
+                        self.problems
+                            .push(p.help_or("the grid has `width` and `height`"));
+                        None
+                    }
+                }
+            }
+            ast::ExprKind::Call(f, args) if f.name == "inside" => self.inside(args, scope, span),
             ast::ExprKind::Field(base, field) => {
                 let b = match &base.kind {
                     ast::ExprKind::Name(n)
@@ -370,7 +401,7 @@ impl Checker<'_> {
                 mk(ExprKind::Binary(op2, Box::new(a2), Box::new(b2)), ty)
             }
             ast::ExprKind::Call(f, args) => {
-                const FUNCS: [&str; 5] = ["gone", "round", "abs", "min", "max"];
+                const FUNCS: [&str; 6] = ["gone", "round", "abs", "min", "max", "inside"];
                 let func = match f.name.as_str() {
                     "gone" => Func::Gone,
                     "round" => Func::Round,
@@ -386,7 +417,9 @@ impl Checker<'_> {
                         );
                         let p = did_you_mean(p, other, FUNCS.iter().copied());
                         self.problems.push(
-                            p.help_or("the functions are `gone`, `round`, `abs`, `min` and `max`"),
+                            p.help_or(
+                                "the functions are `gone`, `round`, `abs`, `min`, `max` and `inside`",
+                            ),
                         );
                         return None;
                     }
@@ -497,6 +530,67 @@ impl Checker<'_> {
                 mk(ExprKind::Call(func, out), ty)
             }
         }
+    }
+
+    /// `inside(x, y)` or `inside(p)`: the cell is on the grid. The grid is fixed when a scenario
+    /// is checked, so the test is written out as comparisons with its sides.
+    fn inside(&mut self, args: &[ast::Expr], scope: &Scope, span: Span) -> Option<Expr> {
+        let (x, y) = match args {
+            [p] => {
+                let p = self.expr_of(p, scope, Ty::Position)?;
+                (
+                    Expr {
+                        kind: ExprKind::PosX(Box::new(p.clone())),
+                        ty: Ty::Int,
+                        span: p.span,
+                    },
+                    Expr {
+                        kind: ExprKind::PosY(Box::new(p.clone())),
+                        ty: Ty::Int,
+                        span: p.span,
+                    },
+                )
+            }
+            [a, b] => {
+                let x = self.expr_of(a, scope, Ty::Int);
+                let y = self.expr_of(b, scope, Ty::Int);
+                (x?, y?)
+            }
+            _ => {
+                self.problems.push(
+                    Problem::at(
+                        "dps::check::arity",
+                        format!("`inside` takes a cell or two coordinates, not {} arguments", args.len()),
+                        span,
+                        "wrong number of arguments",
+                    )
+                    .help("write `inside(x, y)` or `inside(o.at)`"),
+                );
+                return None;
+            }
+        };
+        let lit = |v: i64| Expr {
+            kind: ExprKind::Lit(Val::Int(v)),
+            ty: Ty::Int,
+            span,
+        };
+        let bin = |op, a: Expr, b: Expr| Expr {
+            kind: ExprKind::Binary(op, Box::new(a), Box::new(b)),
+            ty: Ty::Bool,
+            span,
+        };
+        let within = |c: Expr, side: i64| {
+            bin(
+                BinOp::And,
+                bin(BinOp::Ge, c.clone(), lit(0)),
+                bin(BinOp::Lt, c, lit(side)),
+            )
+        };
+        Some(bin(
+            BinOp::And,
+            within(x, self.width),
+            within(y, self.height),
+        ))
     }
 
     pub(super) fn fields(&mut self, fields: &[ast::Field], scope: &Scope) -> Vec<FieldDef> {

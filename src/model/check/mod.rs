@@ -43,7 +43,6 @@ const MAX_GRID_SIDE: i64 = 1000;
 
 struct Checker<'a> {
     problems: Vec<Problem>,
-    #[allow(dead_code)]
     sources: &'a Sources,
     width: i64,
     height: i64,
