@@ -687,7 +687,8 @@ fn a_range_for_a_symbol_parameter_says_to_list_the_symbols() {
     let p = &d.problems[0];
     assert!(
         p.message.contains("`h` is a whole number")
-            && p.message.contains("parameter `hand` of `push` takes a symbol"),
+            && p.message
+                .contains("parameter `hand` of `push` takes a symbol"),
         "{}",
         p.message
     );
@@ -715,7 +716,11 @@ fn a_range_for_a_symbol_parameter_says_to_list_the_symbols() {
         let src = format!(
             "use std::grid\naction push(hand: {{left, right}})\nagent {{ bootstrap push(h) for h in {set} }}"
         );
-        assert_eq!(load_str("t.dps", &src).unwrap_err().codes(), [code], "{set}");
+        assert_eq!(
+            load_str("t.dps", &src).unwrap_err().codes(),
+            [code],
+            "{set}"
+        );
     }
 }
 
@@ -723,10 +728,22 @@ fn a_range_for_a_symbol_parameter_says_to_list_the_symbols() {
 fn the_grid_is_read_as_width_height_and_inside() {
     let base = "use std::grid\nbody hand { at: (0, 0) }\naction a\n";
     for (rule, code) in [
-        ("rule r: on a when body b, grid => remove b", "dps::check::type"),
-        ("rule r: on a when body b, grid.depth > 1 => remove b", "dps::check::unknown_property"),
-        ("rule r: on a when body b, inside(1, 2, 3) => remove b", "dps::check::arity"),
-        ("rule r: on a when body b, inside(b) => remove b", "dps::check::type"),
+        (
+            "rule r: on a when body b, grid => remove b",
+            "dps::check::type",
+        ),
+        (
+            "rule r: on a when body b, grid.depth > 1 => remove b",
+            "dps::check::unknown_property",
+        ),
+        (
+            "rule r: on a when body b, inside(1, 2, 3) => remove b",
+            "dps::check::arity",
+        ),
+        (
+            "rule r: on a when body b, inside(b) => remove b",
+            "dps::check::type",
+        ),
     ] {
         let d = load_str("t.dps", &format!("{base}{rule}")).unwrap_err();
         assert_eq!(d.codes(), [code], "{rule}");
@@ -738,5 +755,8 @@ fn the_grid_is_read_as_width_height_and_inside() {
     let s = load_str("t.dps", &ok).unwrap_or_else(|d| panic!("{d}"));
     let mut w = dps::world::World::new(&s, 0);
     w.perform(&ActionCall::new("a", vec![])).unwrap();
-    assert!(!w.state().contains_key("hand"), "every test held on a 5 x 5 grid");
+    assert!(
+        !w.state().contains_key("hand"),
+        "every test held on a 5 x 5 grid"
+    );
 }

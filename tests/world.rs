@@ -226,8 +226,11 @@ object upper { colour: blue, shape: ball, feel: soft, at: (2, 2) }
 "#;
     let mut w = world(src);
     act(&mut w, "reach 2 2");
-    // Both are touched.
-    assert_eq!(of(&w.perceive().unwrap(), "touch").len(), 2);
+    // Only the top of the tower is touched: the hand is on it.
+    let obs = w.perceive().unwrap();
+    let touched = of(&obs, "touch");
+    assert_eq!(touched.len(), 1, "{touched:?}");
+    assert_eq!(touched[0].get("feel"), Some(&Value::Sym("soft".into())));
     act(&mut w, "grasp");
     assert_eq!(prop(&w, "upper", "held"), Some(serde_json::json!(true)));
     assert_eq!(prop(&w, "lower", "held"), Some(serde_json::json!(false)));
@@ -237,6 +240,10 @@ object upper { colour: blue, shape: ball, feel: soft, at: (2, 2) }
     // Put it back: now `top` arrived last again; take it off, `bottom` is the top.
     act(&mut w, "release");
     act(&mut w, "reach 2 2");
+    let obs = w.perceive().unwrap();
+    let touched = of(&obs, "touch");
+    assert_eq!(touched.len(), 1, "{touched:?}");
+    assert_eq!(touched[0].get("feel"), Some(&Value::Sym("hard".into())));
     act(&mut w, "grasp");
     assert_eq!(prop(&w, "lower", "held"), Some(serde_json::json!(true)));
 }
@@ -655,7 +662,11 @@ fn an_effect_off_the_grid_blocks_the_action_and_changes_nothing() {
         other => panic!("expected a blocked push, got {other:?}"),
     }
     assert_eq!(w.state(), before);
-    assert_eq!(w.perceive().unwrap(), seen, "the agent perceives the world unchanged");
+    assert_eq!(
+        w.perceive().unwrap(),
+        seen,
+        "the agent perceives the world unchanged"
+    );
     // `perform` says the same, with the rule's span.
     match w.perform(&push).unwrap() {
         dps::world::Outcome::Blocked(p) => {

@@ -28,7 +28,9 @@ pub fn run(args: &super::SimulateArgs) -> CmdResult {
             .map_err(|p| Failure::Diagnostics(vec![miette::Report::new(*p)]))?;
         match outcome {
             Outcome::Done => println!("\nafter {c}"),
-            Outcome::Blocked(p) => println!("\nafter {c}: blocked, nothing changed ({})", p.message),
+            Outcome::Blocked(p) => {
+                println!("\nafter {c}: blocked, nothing changed ({})", p.message)
+            }
         }
         print_state(&mut world)?;
     }

@@ -635,7 +635,8 @@ impl World {
                             };
                             let v = coerce(v, self.model.properties.get(prop).map(|p| p.ty));
                             if blocked.is_none()
-                                && let Some(b) = self.off_grid(&v, t, &r.name, &call.to_string(), *span)
+                                && let Some(b) =
+                                    self.off_grid(&v, t, &r.name, &call.to_string(), *span)
                             {
                                 blocked = Some(b);
                             }

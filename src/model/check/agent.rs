@@ -565,7 +565,9 @@ impl Checker<'_> {
                     self.problems.push(
                         Problem::at(
                             "dps::check::type",
-                            format!("a generator lists values of one type, not a {first} and a {t}"),
+                            format!(
+                                "a generator lists values of one type, not a {first} and a {t}"
+                            ),
                             it.span,
                             format!("a {t}"),
                         )

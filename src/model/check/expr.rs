@@ -416,11 +416,9 @@ impl Checker<'_> {
                             "not a function",
                         );
                         let p = did_you_mean(p, other, FUNCS.iter().copied());
-                        self.problems.push(
-                            p.help_or(
-                                "the functions are `gone`, `round`, `abs`, `min`, `max` and `inside`",
-                            ),
-                        );
+                        self.problems.push(p.help_or(
+                            "the functions are `gone`, `round`, `abs`, `min`, `max` and `inside`",
+                        ));
                         return None;
                     }
                 };
@@ -560,7 +558,10 @@ impl Checker<'_> {
                 self.problems.push(
                     Problem::at(
                         "dps::check::arity",
-                        format!("`inside` takes a cell or two coordinates, not {} arguments", args.len()),
+                        format!(
+                            "`inside` takes a cell or two coordinates, not {} arguments",
+                            args.len()
+                        ),
                         span,
                         "wrong number of arguments",
                     )
