@@ -147,6 +147,21 @@ impl Checker<'_> {
                         .push(p.help_or("name an object or body of the world"));
                     return None;
                 }
+                if let (ast::StageOpDecl::Remove(_, span), Some((EntityKind::Body, decl))) =
+                    (o, self.entity_names.get(&n.name))
+                {
+                    self.problems.push(
+                        Problem::at(
+                            "dps::check::remove_body",
+                            format!("a stage removes `{}`, the agent's body", n.name),
+                            *span,
+                            "removes the body",
+                        )
+                        .label(*decl, "the body")
+                        .help("the agent acts through its body and cannot play without it; remove objects, or `reset` the body to its start"),
+                    );
+                    return None;
+                }
                 Some(match o {
                     ast::StageOpDecl::Remove(..) => StageOp::Remove(n.name.clone()),
                     _ => StageOp::ResetEntity(n.name.clone()),

@@ -199,6 +199,39 @@ pub fn check(files: &[(FileId, ast::File)], sources: &Sources) -> Result<Checked
         );
     }
 
+    // One body: rules bind `body b` and sensors report "the body", so a second one would move
+    // and grip in lockstep with the first, and no observation could say whose it is.
+    let bodies: Vec<&EntityDef> = entities
+        .iter()
+        .filter(|e| e.kind == EntityKind::Body)
+        .collect();
+    if let [first, rest @ ..] = bodies.as_slice() {
+        for b in rest {
+            let name_span = |e: &EntityDef| {
+                c.entity_names
+                    .get(&e.name)
+                    .map(|(_, s)| *s)
+                    .unwrap_or(e.span)
+            };
+            c.problems.push(
+                Problem::at(
+                    "dps::check::two_bodies",
+                    format!(
+                        "`{}` is a second body; the agent has one, `{}`",
+                        b.name, first.name
+                    ),
+                    name_span(b),
+                    "a second body",
+                )
+                .label(name_span(first), "the agent's body")
+                .help(format!(
+                    "rules such as std::grid's act on every `body b` at once and sensors cannot say whose body they report; declare `{}` as an `object`",
+                    b.name
+                )),
+            );
+        }
+    }
+
     // Actions.
     let mut actions: Vec<ActionDef> = Vec::new();
     for it in &items {
