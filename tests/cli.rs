@@ -267,3 +267,119 @@ fn a_world_without_stages_is_a_diagnostic_not_a_silent_success() {
     assert!(err.contains("dps::run::no_stages"), "{err}");
     assert!(err.contains("nothing to run"), "{err}");
 }
+
+/// The cells of the table's row for one point (`|` and the spaces are separators; the first
+/// choice of a stage may hold spaces, so each row is split at its `|`s).
+fn stage_cells(line: &str) -> Vec<Vec<String>> {
+    line.split('|')
+        .skip(1)
+        .map(|g| {
+            let words: Vec<&str> = g.split_whitespace().collect();
+            // goal may be `at N`: two words.
+            let (goal, rest) = if words.first() == Some(&"at") {
+                (format!("at {}", words[1]), &words[2..])
+            } else {
+                (words[0].to_string(), &words[1..])
+            };
+            let mut cells = vec![goal];
+            cells.extend(rest[..3].iter().map(|s| s.to_string()));
+            cells.push(rest[3..].join(" "));
+            cells
+        })
+        .collect()
+}
+
+#[test]
+fn sweep_table_summarises_each_stage_and_json_keeps_the_detail() {
+    // Experiment 1B: ten executions, no goal; the play preset alternates after two squishes.
+    let (code, out, err) = dps(&[
+        "sweep",
+        "scenarios/experiment-1b.dps",
+        "--vary",
+        "schema=0.1:0.3:0.2",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 4, "{out}");
+    assert!(lines[0].contains("| play"), "{out}");
+    assert!(
+        lines[1].contains("goal  runs  switches  chains  first"),
+        "{out}"
+    );
+    // squish squish press press squish press squish press squish press: 7 switches.
+    for l in &lines[2..] {
+        assert_eq!(
+            stage_cells(l),
+            [vec!["-", "10", "7", "0", "squish"]],
+            "{out}"
+        );
+        assert!(!l.contains("press"), "no action list in the table: {l}");
+    }
+    // Experiment 2: the goal column agrees with the stage ends of `--json`.
+    let args = [
+        "sweep",
+        "scenarios/experiment-2-sim.dps",
+        "--vary",
+        "ties=age,random",
+    ];
+    let (code, table, err) = dps(&args);
+    assert_eq!(code, 0, "{err}");
+    let (code, json, err) = dps(&[&args[..], &["--json"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let rows: Vec<&str> = table.lines().skip(2).collect();
+    let points: Vec<serde_json::Value> = json
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_default())
+        .collect();
+    assert_eq!(rows.len(), points.len());
+    for (row, p) in rows.iter().zip(&points) {
+        let ends = p["stage_ends"].as_array().cloned().unwrap_or_default();
+        assert_eq!(ends.len(), 2, "{p}");
+        let cells = stage_cells(row);
+        for (cell, end) in cells.iter().zip(&ends) {
+            let stage = end["stage"].as_str().unwrap_or_default();
+            let steps: Vec<&serde_json::Value> = p["steps"]
+                .as_array()
+                .map(|s| s.iter().filter(|s| s["stage"] == stage).collect())
+                .unwrap_or_default();
+            assert_eq!(end["reason"], "condition", "{p}");
+            assert_eq!(cell[0], format!("at {}", end["steps"]), "{row}");
+            assert_eq!(cell[1], steps.len().to_string(), "{row}");
+            let chains = steps.iter().filter(|s| s["kind"] == "chain").count();
+            assert_eq!(cell[3], chains.to_string(), "{row}");
+        }
+    }
+    // A goal never reached: `no`.
+    let world = tmp("no-goal.dps");
+    std::fs::write(
+        &world,
+        "dps 1\nuse std::grid\nuse std::senses\nbody hand { at: (0, 0) }\n\
+         object cube { colour: red, shape: cube, at: (1, 1) }\nagent { bootstrap grasp }\n\
+         experiment { stage play { until gone(cube); at most 3 } }\n",
+    )
+    .unwrap_or_default();
+    let w = world.to_str().unwrap_or_default();
+    let (code, out, err) = dps(&["sweep", w, "--vary", "similarity=0.5:0.5:0.1"]);
+    assert_eq!(code, 0, "{err}");
+    let row = out.lines().nth(2).unwrap_or_default();
+    assert_eq!(
+        stage_cells(row),
+        [vec!["no", "3", "0", "0", "grasp"]],
+        "{out}"
+    );
+}
+
+#[test]
+fn sweep_json_prints_weights_as_written() {
+    let (code, out, err) = dps(&[
+        "sweep",
+        "scenarios/experiment-1b.dps",
+        "--vary",
+        "similarity=0.7:0.7:0.1",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // 1 - 0.7 is 0.30000000000000004 in floating point.
+    assert!(out.contains(r#""similarity":0.7,"novelty":0.3,"#), "{out}");
+    assert!(!out.contains("0000000"), "float noise in {out}");
+}

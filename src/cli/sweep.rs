@@ -12,7 +12,7 @@ use crate::agent::config::{AgentConfig, Readings, Weights};
 use crate::experiment::axes::{self, Axis};
 use crate::experiment::run::RunOptions;
 use crate::experiment::sim::simulate;
-use crate::experiment::trace::{Record, StepRecord};
+use crate::experiment::trace::{EndReason, Record, StageEnd, StepRecord};
 use crate::model::{EntityKind, Scenario};
 use crate::output::plot::{self, Chart, Series};
 
@@ -26,6 +26,9 @@ pub struct PointResult {
     pub excitation: String,
     pub readings: Readings,
     pub steps: Vec<StepRecord>,
+    /// How each stage ended (its condition held, or its limit was reached) and after how many
+    /// executions: what the table's `goal` column reads.
+    pub stage_ends: Vec<StageEnd>,
     #[serde(skip)]
     config: AgentConfig,
 }
@@ -98,13 +101,14 @@ fn run_point(
         stop: None,
     };
     let (_, records) = simulate(scenario, config.clone(), memory, args.agent.seed, &options)?;
-    let steps = records
-        .into_iter()
-        .filter_map(|r| match r {
-            Record::Step(s) => Some(s),
-            Record::StageEnd(_) => None,
-        })
-        .collect();
+    let mut steps = Vec::new();
+    let mut stage_ends = Vec::new();
+    for r in records {
+        match r {
+            Record::Step(s) => steps.push(s),
+            Record::StageEnd(e) => stage_ends.push(e),
+        }
+    }
     config.weights = w;
     Ok(PointResult {
         point: axes::label(&config, axes),
@@ -117,6 +121,7 @@ fn run_point(
         excitation: config.excitation.name().to_string(),
         readings: config.readings,
         steps,
+        stage_ends,
         config,
     })
 }
@@ -165,43 +170,141 @@ fn describe(scenario: &Scenario, step: &StepRecord) -> String {
         .join(" → ")
 }
 
+/// One stage of one point, summarised for the table.
+struct StageSummary {
+    /// `at N` (the stage's condition held after N executions), `no` (its limit came first),
+    /// `-` (a stage without a condition).
+    goal: String,
+    runs: usize,
+    /// Executions whose actions differ from the execution before (Figure 8's switches).
+    switches: usize,
+    /// Executions of a chain.
+    chains: usize,
+    /// The first choice of the stage, with the object it aimed at (Table 2 reads this).
+    first: String,
+}
+
+fn summarise(scenario: &Scenario, r: &PointResult, stage: &str, has_goal: bool) -> StageSummary {
+    let steps: Vec<&StepRecord> = r.steps.iter().filter(|s| s.stage == stage).collect();
+    let end = r.stage_ends.iter().find(|e| e.stage == stage);
+    let goal = match end {
+        Some(e) if has_goal && e.reason == EndReason::Condition => format!("at {}", e.steps),
+        Some(_) if has_goal => "no".into(),
+        _ => "-".into(),
+    };
+    StageSummary {
+        goal,
+        runs: steps.len(),
+        switches: steps
+            .windows(2)
+            .filter(|w| w[0].actions != w[1].actions)
+            .count(),
+        chains: steps.iter().filter(|s| s.kind == "chain").count(),
+        first: steps
+            .first()
+            .map(|s| describe(scenario, s))
+            .unwrap_or_else(|| "-".into()),
+    }
+}
+
+/// One line per point: the swept values, then per stage whether its goal was reached (and
+/// after how many executions), how many executions, switches and chains, and its first choice.
+/// The actions themselves are in `--json`.
 fn table(scenario: &Scenario, axes: &[Axis], results: &[PointResult]) -> String {
     let mut stages: Vec<String> = Vec::new();
     for r in results {
-        for s in &r.steps {
-            if !stages.contains(&s.stage) {
-                stages.push(s.stage.clone());
+        for name in r
+            .stage_ends
+            .iter()
+            .map(|e| &e.stage)
+            .chain(r.steps.iter().map(|s| &s.stage))
+        {
+            if !stages.contains(name) {
+                stages.push(name.clone());
             }
         }
     }
-    let mut out = String::new();
-    for a in axes {
-        out.push_str(&format!("{:>10}  ", a.name()));
+    let has_goal = |name: &str| {
+        scenario
+            .stages
+            .iter()
+            .find(|s| s.name == name)
+            .is_some_and(|s| s.until.is_some())
+    };
+    const COLUMNS: [&str; 5] = ["goal", "runs", "switches", "chains", "first"];
+    // Rows of cells (the column names first); a `None` cell is the `|` before a stage.
+    let mut rows: Vec<Vec<Option<String>>> = Vec::new();
+    let mut names: Vec<Option<String>> = axes.iter().map(|a| Some(a.name().to_string())).collect();
+    for _ in &stages {
+        names.push(None);
+        names.extend(COLUMNS.iter().map(|c| Some(c.to_string())));
     }
-    for s in &stages {
-        out.push_str(&format!("| {s} "));
-    }
-    out.push('\n');
+    rows.push(names);
     for r in results {
-        for a in axes {
-            match a {
-                Axis::Weight { name, .. } => {
-                    out.push_str(&format!("{:>10.2}  ", axes::weight(&r.config, name)))
+        let mut row: Vec<Option<String>> = axes
+            .iter()
+            .map(|a| {
+                Some(match a {
+                    Axis::Weight { name, .. } => {
+                        format!("{:.2}", axes::weight(&r.config, name))
+                    }
+                    Axis::Reading { .. } => axes::value(&r.config, a).to_string(),
+                })
+            })
+            .collect();
+        for st in &stages {
+            let sm = summarise(scenario, r, st, has_goal(st));
+            row.push(None);
+            row.extend([
+                Some(sm.goal),
+                Some(sm.runs.to_string()),
+                Some(sm.switches.to_string()),
+                Some(sm.chains.to_string()),
+                Some(sm.first),
+            ]);
+        }
+        rows.push(row);
+    }
+    let width = |i: usize| {
+        rows.iter()
+            .filter_map(|r| r.get(i).cloned().flatten())
+            .map(|c| c.chars().count())
+            .max()
+            .unwrap_or(0)
+    };
+    let widths: Vec<usize> = (0..rows[0].len()).map(width).collect();
+    // The stage names above their columns.
+    let mut out = String::new();
+    let mut head = String::new();
+    let mut i = 0;
+    for (j, w) in widths.iter().enumerate() {
+        if rows[0][j].is_none() {
+            let group: usize = widths[j + 1..j + 1 + COLUMNS.len()]
+                .iter()
+                .map(|w| w + 2)
+                .sum();
+            head.push_str(&format!("| {:<group$}", stages[i]));
+            i += 1;
+        } else if j < axes.len() {
+            head.push_str(&" ".repeat(w + 2));
+        }
+    }
+    out.push_str(head.trim_end());
+    out.push('\n');
+    for row in &rows {
+        let mut line = String::new();
+        for (j, cell) in row.iter().enumerate() {
+            let w = widths[j];
+            match cell {
+                None => line.push_str("| "),
+                // The first choice is text, left-aligned; the rest right-aligned.
+                Some(c) if j >= axes.len() && (j - axes.len()) % (COLUMNS.len() + 1) == 5 => {
+                    line.push_str(&format!("{c:<w$}  "))
                 }
-                Axis::Reading { .. } => {
-                    out.push_str(&format!("{:>10}  ", axes::value(&r.config, a)))
-                }
+                Some(c) => line.push_str(&format!("{c:>w$}  ")),
             }
         }
-        for st in &stages {
-            let chosen: Vec<String> = r
-                .steps
-                .iter()
-                .filter(|s| &s.stage == st)
-                .map(|s| describe(scenario, s))
-                .collect();
-            out.push_str(&format!("| {} ", chosen.join(", ")));
-        }
+        out.push_str(line.trim_end());
         out.push('\n');
     }
     out
