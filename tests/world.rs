@@ -482,6 +482,10 @@ fn state_is_entity_name_to_properties_with_positions_as_pairs() {
     assert_eq!(state["hand"]["grip"], serde_json::json!(0.0));
     let text = w.render();
     assert!(text.starts_with("H . . . .\n. . . h .\n"), "{text}");
+    assert!(
+        text.contains("legend: H hand (body), c cube, h hole\n"),
+        "{text}"
+    );
 }
 
 mod random_play {
@@ -701,4 +705,44 @@ fn rules_read_the_grid_and_a_guarded_push_is_never_blocked() {
     let mut w = world(corner);
     act(&mut w, "corner");
     assert_eq!(at(&w, "hand"), Some(serde_json::json!([3, 2])));
+}
+
+#[test]
+fn the_map_has_a_legend_and_entities_show_only_their_properties() {
+    let src = r#"
+use std::grid
+use std::senses
+property lidded: bool = false
+property stored: bool = false
+rule store: on release when object o, o.held, object b at o.at, b.lidded => set o.stored = true
+body hand { at: (0, 0) }
+object ball { colour: red, shape: ball, at: (1, 1) }
+object box { colour: brown, shape: box, at: (2, 1), lidded: true, graspable: false }
+"#;
+    let mut w = world(src);
+    let text = w.render();
+    let lines: Vec<&str> = text.lines().collect();
+    // `ball` and `box` both begin with `b`: the box takes the next letter of its name.
+    assert_eq!(lines[1], ". b o . .", "{text}");
+    assert_eq!(lines[5], "legend: H hand (body), b ball, o box", "{text}");
+    // The hand has its cell and its grip (the rules set it), not the objects' properties.
+    assert_eq!(lines[6], "body hand { at: (0, 0), grip: 0.0 }", "{text}");
+    assert_eq!(
+        lines[7], "object ball { at: (1, 1), colour: red, shape: ball }",
+        "{text}"
+    );
+    assert_eq!(
+        lines[8],
+        "object box { at: (2, 1), colour: brown, graspable: false, lidded: true, shape: box }",
+        "{text}"
+    );
+    // What a rule changed shows up.
+    for a in ["reach 1 1", "grasp", "reach 2 1", "release"] {
+        act(&mut w, a);
+    }
+    let text = w.render();
+    assert!(
+        text.contains("object ball { at: (2, 1), colour: red, shape: ball, stored: true }"),
+        "{text}"
+    );
 }

@@ -95,7 +95,7 @@ pub struct PropertyDef {
 }
 
 /// `body` (the agent's own hand: reported with `body: true`) or `object`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum EntityKind {
     Body,
     Object,
@@ -108,6 +108,9 @@ pub struct EntityDef {
     pub name: String,
     pub kind: EntityKind,
     pub props: BTreeMap<String, Val>,
+    /// The properties its declaration gives (the others have their defaults), so that
+    /// `dps simulate` shows what the entity has, not every property of the scenario.
+    pub given: Vec<String>,
     pub span: Span,
 }
 

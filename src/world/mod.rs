@@ -230,8 +230,15 @@ impl World {
         out
     }
 
-    /// The world as text: the grid with the top entity of each cell, then every entity.
+    /// The world as text: the grid with the top entity of each cell (a body above objects),
+    /// a legend of the letters, then every entity with the properties it has.
+    ///
+    /// An entity "has" a property when its declaration gives it, when it is no longer at its
+    /// default (a rule set it), or, for the body, when the rules or sensors read or set it on
+    /// a body: the hand of `std::grid` has a grip, not a colour or a lid.
     pub fn render(&self) -> String {
+        let letters = self.letters();
+        let used = used_properties(&self.model);
         let mut s = String::new();
         let w = self.model.width.min(40);
         let h = self.model.height.min(40);
@@ -240,21 +247,58 @@ impl World {
                 let top = self
                     .entities
                     .iter()
-                    .filter(|e| e.present && e.props.get("at") == Some(&Val::Position(x, y)))
-                    .max_by_key(|e| (e.def.kind == EntityKind::Body, e.arrived));
-                let c = match top {
-                    Some(e) if e.def.kind == EntityKind::Body => 'H',
-                    Some(e) => e.def.name.chars().next().unwrap_or('o'),
-                    None => '.',
-                };
-                s.push(c);
+                    .enumerate()
+                    .filter(|(_, e)| e.present && e.props.get("at") == Some(&Val::Position(x, y)))
+                    .max_by_key(|(_, e)| (e.def.kind == EntityKind::Body, e.arrived));
+                s.push(top.map(|(i, _)| letters[i]).unwrap_or('.'));
                 s.push(' ');
             }
             s.pop();
             s.push('\n');
         }
+        if self.model.width > w || self.model.height > h {
+            s.push_str(&format!(
+                "(the first {w} x {h} cells of {} x {})\n",
+                self.model.width, self.model.height
+            ));
+        }
+        let legend: Vec<String> = self
+            .entities
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.present)
+            .map(|(i, e)| {
+                let body = if e.def.kind == EntityKind::Body {
+                    " (body)"
+                } else {
+                    ""
+                };
+                format!("{} {}{body}", letters[i], e.def.name)
+            })
+            .collect();
+        if !legend.is_empty() {
+            s.push_str(&format!("legend: {}\n", legend.join(", ")));
+        }
         for e in self.entities.iter().filter(|e| e.present) {
-            let props: Vec<String> = e.props.iter().map(|(k, v)| format!("{k}: {v}")).collect();
+            // Every object shares the object properties the rules use, so only a body (there
+            // is one) is shown with what the rules use of it.
+            let has = |k: &str, v: &Val| {
+                k == "at"
+                    || e.def.given.iter().any(|g| g == k)
+                    || (e.def.kind == EntityKind::Body
+                        && used.contains(&(EntityKind::Body, k.to_string())))
+                    || self
+                        .model
+                        .properties
+                        .get(k)
+                        .is_none_or(|p| p.default.as_ref() != Some(v))
+            };
+            let props: Vec<String> = e
+                .props
+                .iter()
+                .filter(|(k, v)| has(k, v))
+                .map(|(k, v)| format!("{k}: {v}"))
+                .collect();
             let kind = if e.def.kind == EntityKind::Body {
                 "body"
             } else {
@@ -267,6 +311,37 @@ impl World {
             ));
         }
         s
+    }
+
+    /// One letter per entity for the map, distinct: the first letter of its name (a capital
+    /// for a body), else the next letter of its name not yet taken, else any free letter.
+    fn letters(&self) -> Vec<char> {
+        let mut taken: Vec<char> = Vec::new();
+        let mut out = Vec::new();
+        for e in &self.entities {
+            let body = e.def.kind == EntityKind::Body;
+            let case = |c: char| {
+                if body {
+                    c.to_ascii_uppercase()
+                } else {
+                    c.to_ascii_lowercase()
+                }
+            };
+            let free = |c: &char| !taken.contains(c);
+            let pick = e
+                .def
+                .name
+                .chars()
+                .filter(|c| c.is_ascii_alphabetic())
+                .map(case)
+                .find(free)
+                .or_else(|| ('a'..='z').map(case).find(free))
+                .or_else(|| ('0'..='9').find(free))
+                .unwrap_or('?');
+            taken.push(pick);
+            out.push(pick);
+        }
+        out
     }
 
     // ---- evaluation ------------------------------------------------------------------------
@@ -431,6 +506,109 @@ impl World {
             props,
         }
     }
+}
+
+/// The kind of entity an expression refers to, given the kinds of the binder slots.
+type KindOf<'a> = dyn Fn(&Expr, &[Option<EntityKind>]) -> Option<EntityKind> + 'a;
+
+/// (kind, property) for every property the rules and sensors read or set on an entity of
+/// that kind (through a binder, or by naming the entity).
+fn used_properties(model: &WorldModel) -> std::collections::BTreeSet<(EntityKind, String)> {
+    let mut out = std::collections::BTreeSet::new();
+    let named = |n: &str| {
+        model
+            .entities
+            .iter()
+            .find(|e| e.name == n)
+            .map(|e| e.kind)
+            .unwrap_or(EntityKind::Object)
+    };
+    let kind_of = |e: &Expr, slots: &[Option<EntityKind>]| match &e.kind {
+        ExprKind::Var(s) => slots.get(*s).copied().flatten(),
+        ExprKind::Entity(n) => Some(named(n)),
+        _ => None,
+    };
+    fn walk(
+        e: &Expr,
+        slots: &[Option<EntityKind>],
+        kind_of: &KindOf,
+        out: &mut std::collections::BTreeSet<(EntityKind, String)>,
+    ) {
+        match &e.kind {
+            ExprKind::Prop(b, p) => {
+                if let Some(k) = kind_of(b, slots) {
+                    out.insert((k, p.clone()));
+                }
+                walk(b, slots, kind_of, out);
+            }
+            ExprKind::PosX(a) | ExprKind::PosY(a) | ExprKind::Not(a) | ExprKind::Neg(a) => {
+                walk(a, slots, kind_of, out)
+            }
+            ExprKind::MakePos(a, b) | ExprKind::Binary(_, a, b) => {
+                walk(a, slots, kind_of, out);
+                walk(b, slots, kind_of, out);
+            }
+            ExprKind::Call(_, args) => args.iter().for_each(|a| walk(a, slots, kind_of, out)),
+            _ => {}
+        }
+    }
+    // Each condition with what is computed under it: a rule's effects, a sensor's fields.
+    let scopes = model
+        .rules
+        .iter()
+        .map(|r| (&r.cond, &r.effects[..], &[][..]))
+        .chain(
+            model
+                .sensors
+                .iter()
+                .map(|s| (&s.cond, &[][..], &s.fields[..])),
+        );
+    for (cond, effects, fields) in scopes {
+        let mut slots = vec![None; cond.slots];
+        for c in &cond.clauses {
+            match c {
+                Clause::Bind { kind, slot, .. } | Clause::Absent { kind, slot, .. } => {
+                    if let Some(x) = slots.get_mut(*slot) {
+                        *x = Some(*kind);
+                    }
+                }
+                Clause::Test(_) => {}
+            }
+        }
+        let mut exprs: Vec<&Expr> = Vec::new();
+        for c in &cond.clauses {
+            match c {
+                Clause::Bind { at, .. } => exprs.extend(at.iter()),
+                Clause::Absent { at, filter, .. } => {
+                    exprs.extend(at.iter());
+                    exprs.extend(filter.iter());
+                }
+                Clause::Test(e) => exprs.push(e),
+            }
+        }
+        exprs.extend(fields.iter().map(|f| &f.value));
+        for e in effects {
+            match e {
+                Effect::Set {
+                    target,
+                    prop,
+                    value,
+                    ..
+                } => {
+                    if let Some(k) = kind_of(target, &slots) {
+                        out.insert((k, prop.clone()));
+                    }
+                    exprs.push(value);
+                }
+                Effect::Emit { fields, .. } => exprs.extend(fields.iter().map(|f| &f.value)),
+                Effect::Remove { .. } => {}
+            }
+        }
+        for e in exprs {
+            walk(e, &slots, &kind_of, &mut out);
+        }
+    }
+    out
 }
 
 /// The binder slots and parameters of one match.

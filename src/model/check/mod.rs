@@ -893,6 +893,7 @@ impl Checker<'_> {
             name: e.name.name.clone(),
             kind,
             props,
+            given: e.props.iter().map(|p| p.name.name.clone()).collect(),
             span: e.name.span,
         })
     }
