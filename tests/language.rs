@@ -760,3 +760,47 @@ fn the_grid_is_read_as_width_height_and_inside() {
         "every test held on a 5 x 5 grid"
     );
 }
+
+/// Every diagnostic code the program can print is in docs/language.md's tables.
+#[test]
+fn every_diagnostic_code_is_documented() {
+    fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                rust_files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut sources = Vec::new();
+    rust_files(Path::new("src"), &mut sources);
+    let docs = std::fs::read_to_string("docs/language.md").unwrap_or_default();
+    let mut codes = std::collections::BTreeSet::new();
+    for f in &sources {
+        let text = std::fs::read_to_string(f).unwrap_or_default();
+        // A code is written as a string (`"dps::check::type"`) or in `code(dps::run::body)`.
+        for start in ["\"dps::", "code(dps::"] {
+            for (i, _) in text.match_indices(start) {
+                let from = i + start.len() - "dps::".len();
+                let code: String = text[from..]
+                    .chars()
+                    .take_while(|c| {
+                        c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_' || *c == ':'
+                    })
+                    .collect();
+                let code = code.trim_end_matches(':').to_string();
+                if code.len() > "dps::".len() {
+                    codes.insert(code);
+                }
+            }
+        }
+    }
+    assert!(codes.len() > 80, "{codes:?}");
+    let missing: Vec<&String> = codes
+        .iter()
+        .filter(|c| !docs.contains(&format!("`{c}`")))
+        .collect();
+    assert!(missing.is_empty(), "not in docs/language.md: {missing:?}");
+}
