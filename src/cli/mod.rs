@@ -144,7 +144,9 @@ pub struct SweepArgs {
     /// A weight range, e.g. `similarity=0.5:0.9:0.1`; repeat to sweep a grid.
     #[arg(long, value_name = "NAME=START:STOP:STEP", required = true)]
     pub vary: Vec<String>,
-    /// One JSON line per point instead of a table.
+    /// One JSON line per point (every step, and how each stage ended) instead of the table
+    /// (per stage: goal reached and after how many executions, runs, switches, chains, first
+    /// choice).
     #[arg(long)]
     pub json: bool,
     /// Include every candidate's scores in the JSON step records.
