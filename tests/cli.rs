@@ -383,3 +383,54 @@ fn sweep_json_prints_weights_as_written() {
     assert!(out.contains(r#""similarity":0.7,"novelty":0.3,"#), "{out}");
     assert!(!out.contains("0000000"), "float noise in {out}");
 }
+
+#[test]
+fn a_step_off_the_grid_is_blocked_and_recorded_not_a_failed_run() {
+    let world = tmp("edge.dps");
+    std::fs::write(
+        &world,
+        "dps 1\nuse std::entities\nuse std::senses\ngrid 2 x 1\nbody hand { at: (0, 0) }\n\
+         action step(dx: int -1..1)\n\
+         rule step_moves: on step when body b => set b.at = (b.at.x + dx, b.at.y)\n\
+         agent { bootstrap step(d) for d in {-1, 1} }\n\
+         experiment { stage play { run 8 } }\n",
+    )
+    .unwrap_or_default();
+    let trace = tmp("edge.jsonl");
+    let (code, _, err) = dps(&[
+        "run",
+        world.to_str().unwrap_or_default(),
+        "--trace",
+        trace.to_str().unwrap_or_default(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
+        .unwrap_or_default()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_default())
+        .collect();
+    assert_eq!(records.len(), 9, "8 executions and the stage end");
+    assert_eq!(records[8]["type"], "stage_end");
+    // Every execution is recorded; one that would leave the 2 x 1 grid leaves the hand where it was.
+    let mut x = 0;
+    let mut blocked = 0;
+    for r in &records[..8] {
+        let dx: i64 = match r["actions"][0].as_str() {
+            Some("step 1") => 1,
+            Some("step -1") => -1,
+            other => panic!("unexpected action {other:?}"),
+        };
+        let now = r["world"]["hand"]["at"][0].as_i64().unwrap_or(-1);
+        if (0..2).contains(&(x + dx)) {
+            assert_eq!(now, x + dx, "{r}");
+        } else {
+            assert_eq!(now, x, "a blocked step moves nothing: {r}");
+            blocked += 1;
+        }
+        x = now;
+    }
+    assert!(
+        blocked > 0,
+        "the agent never walked into the edge: {records:?}"
+    );
+}

@@ -23,9 +23,10 @@ fn every_scenario_and_stdlib_file_checks_clean() {
     let all: Vec<PathBuf> = files("scenarios")
         .into_iter()
         .chain(files("scenarios/suite"))
+        .chain(files("scenarios/examples"))
         .chain(files("stdlib"))
         .collect();
-    assert!(all.len() >= 24, "{all:?}");
+    assert!(all.len() >= 25, "{all:?}");
     for f in all {
         if let Err(d) = load(&f) {
             panic!("{} does not check:\n{d}", f.display());
