@@ -551,10 +551,10 @@ mod tests {
 
     #[test]
     fn a_run_that_fails_is_reported_and_counts_as_not_reached() {
-        // The first grasp moves the hand off the grid: the world refuses, the run stops.
+        // The first grasp sets the grip outside its range: the world refuses, the run stops.
         let s = scenario(
             "use std::grid\nbody hand { at: (0, 0) }\n\
-             rule slip: on grasp when body b => set b.at = (b.at.x - 1, b.at.y)\n\
+             rule slip: on grasp when body b => set b.grip = b.grip + 2.0\n\
              agent { bootstrap grasp }\n\
              experiment { stage play { until gone(hand); at most 3 } }",
         );
