@@ -226,8 +226,11 @@ object upper { colour: blue, shape: ball, feel: soft, at: (2, 2) }
 "#;
     let mut w = world(src);
     act(&mut w, "reach 2 2");
-    // Both are touched.
-    assert_eq!(of(&w.perceive().unwrap(), "touch").len(), 2);
+    // Only the top of the tower is touched: the hand is on it.
+    let obs = w.perceive().unwrap();
+    let touched = of(&obs, "touch");
+    assert_eq!(touched.len(), 1, "{touched:?}");
+    assert_eq!(touched[0].get("feel"), Some(&Value::Sym("soft".into())));
     act(&mut w, "grasp");
     assert_eq!(prop(&w, "upper", "held"), Some(serde_json::json!(true)));
     assert_eq!(prop(&w, "lower", "held"), Some(serde_json::json!(false)));
@@ -237,6 +240,10 @@ object upper { colour: blue, shape: ball, feel: soft, at: (2, 2) }
     // Put it back: now `top` arrived last again; take it off, `bottom` is the top.
     act(&mut w, "release");
     act(&mut w, "reach 2 2");
+    let obs = w.perceive().unwrap();
+    let touched = of(&obs, "touch");
+    assert_eq!(touched.len(), 1, "{touched:?}");
+    assert_eq!(touched[0].get("feel"), Some(&Value::Sym("hard".into())));
     act(&mut w, "grasp");
     assert_eq!(prop(&w, "lower", "held"), Some(serde_json::json!(true)));
 }
@@ -475,6 +482,10 @@ fn state_is_entity_name_to_properties_with_positions_as_pairs() {
     assert_eq!(state["hand"]["grip"], serde_json::json!(0.0));
     let text = w.render();
     assert!(text.starts_with("H . . . .\n. . . h .\n"), "{text}");
+    assert!(
+        text.contains("legend: H hand (body), c cube, h hole\n"),
+        "{text}"
+    );
 }
 
 mod random_play {
@@ -621,4 +632,117 @@ sensor pair for object o, object p at o.at, o.colour == red, not p.held, no obje
     act(&mut w, "reach 2 2");
     act(&mut w, "grasp");
     assert!(pairs(&mut w).is_empty());
+}
+
+/// A pushing world: the hand moves one cell and pushes the crate in front of it.
+const PUSH: &str = r#"
+use std::entities
+use std::senses
+grid 3 x 1
+body hand { at: (0, 0) }
+object crate { colour: brown, shape: cube, at: (1, 0) }
+action push
+rule push_moves_hand: on push when body b => set b.at = (b.at.x + 1, b.at.y)
+rule push_moves_crate: on push when body b, object o at (b.at.x + 1, b.at.y)
+  => set o.at = (o.at.x + 1, o.at.y)
+"#;
+
+#[test]
+fn an_effect_off_the_grid_blocks_the_action_and_changes_nothing() {
+    let mut w = world(PUSH);
+    let push = ActionCall::new("push", vec![]);
+    // The first push fits: the crate goes to the last cell, the hand follows.
+    assert_eq!(w.act(&push).unwrap(), dps::body::Performed::Done);
+    assert_eq!(at(&w, "crate"), Some(serde_json::json!([2, 0])));
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([1, 0])));
+    let before = w.state();
+    let seen = w.perceive().unwrap();
+    // The second would push the crate off the grid: blocked, the hand does not move either.
+    match w.act(&push).unwrap() {
+        dps::body::Performed::Refused(why) => {
+            assert!(why.contains("blocked"), "{why}");
+            assert!(why.contains("`crate` to `(3, 0)`"), "{why}");
+        }
+        other => panic!("expected a blocked push, got {other:?}"),
+    }
+    assert_eq!(w.state(), before);
+    assert_eq!(
+        w.perceive().unwrap(),
+        seen,
+        "the agent perceives the world unchanged"
+    );
+    // `perform` says the same, with the rule's span.
+    match w.perform(&push).unwrap() {
+        dps::world::Outcome::Blocked(p) => {
+            assert_eq!(p.code, "dps::world::blocked");
+            assert!(p.span().is_some());
+        }
+        dps::world::Outcome::Done => panic!("pushing off the grid went through"),
+    }
+}
+
+#[test]
+fn rules_read_the_grid_and_a_guarded_push_is_never_blocked() {
+    let guarded = PUSH
+        .replace(
+            "on push when body b =>",
+            "on push when body b, inside(b.at.x + 2, b.at.y) =>",
+        )
+        .replace(
+            "object o at (b.at.x + 1, b.at.y)\n",
+            "object o at (b.at.x + 1, b.at.y), inside((o.at.x + 1, o.at.y))\n",
+        );
+    let mut w = world(&guarded);
+    let push = ActionCall::new("push", vec![]);
+    assert_eq!(w.act(&push).unwrap(), dps::body::Performed::Done);
+    // Now neither rule fires: the push does nothing, and is not blocked.
+    assert_eq!(w.act(&push).unwrap(), dps::body::Performed::Done);
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([1, 0])));
+    assert_eq!(at(&w, "crate"), Some(serde_json::json!([2, 0])));
+    // `grid.width` and `grid.height` are the declared sides.
+    let corner = "use std::entities\ngrid 4 x 3\nbody hand { at: (0, 0) }\naction corner\n\
+                  rule r: on corner when body b => set b.at = (grid.width - 1, grid.height - 1)";
+    let mut w = world(corner);
+    act(&mut w, "corner");
+    assert_eq!(at(&w, "hand"), Some(serde_json::json!([3, 2])));
+}
+
+#[test]
+fn the_map_has_a_legend_and_entities_show_only_their_properties() {
+    let src = r#"
+use std::grid
+use std::senses
+property lidded: bool = false
+property stored: bool = false
+rule store: on release when object o, o.held, object b at o.at, b.lidded => set o.stored = true
+body hand { at: (0, 0) }
+object ball { colour: red, shape: ball, at: (1, 1) }
+object box { colour: brown, shape: box, at: (2, 1), lidded: true, graspable: false }
+"#;
+    let mut w = world(src);
+    let text = w.render();
+    let lines: Vec<&str> = text.lines().collect();
+    // `ball` and `box` both begin with `b`: the box takes the next letter of its name.
+    assert_eq!(lines[1], ". b o . .", "{text}");
+    assert_eq!(lines[5], "legend: H hand (body), b ball, o box", "{text}");
+    // The hand has its cell and its grip (the rules set it), not the objects' properties.
+    assert_eq!(lines[6], "body hand { at: (0, 0), grip: 0.0 }", "{text}");
+    assert_eq!(
+        lines[7], "object ball { at: (1, 1), colour: red, shape: ball }",
+        "{text}"
+    );
+    assert_eq!(
+        lines[8],
+        "object box { at: (2, 1), colour: brown, graspable: false, lidded: true, shape: box }",
+        "{text}"
+    );
+    // What a rule changed shows up.
+    for a in ["reach 1 1", "grasp", "reach 2 1", "release"] {
+        act(&mut w, a);
+    }
+    let text = w.render();
+    assert!(
+        text.contains("object ball { at: (2, 1), colour: red, shape: ball, stored: true }"),
+        "{text}"
+    );
 }

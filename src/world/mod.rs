@@ -59,6 +59,17 @@ pub struct World {
 /// Why the world could not do what it was asked.
 pub type WorldError = Box<Problem>;
 
+/// What became of one action the world was asked to do.
+#[derive(Clone, Debug)]
+pub enum Outcome {
+    /// The rules' effects were applied.
+    Done,
+    /// An effect would have moved something off the grid: the action is blocked, as a push
+    /// against a wall is, and nothing changed. The problem (`dps::world::blocked`) says which
+    /// rule and where; the agent perceives the unchanged world and learns from it.
+    Blocked(Box<Problem>),
+}
+
 impl World {
     /// The world in its initial state; `seed` drives sensor noise (same seed, same readings).
     pub fn new(scenario: &Scenario, seed: u64) -> World {
@@ -219,8 +230,15 @@ impl World {
         out
     }
 
-    /// The world as text: the grid with the top entity of each cell, then every entity.
+    /// The world as text: the grid with the top entity of each cell (a body above objects),
+    /// a legend of the letters, then every entity with the properties it has.
+    ///
+    /// An entity "has" a property when its declaration gives it, when it is no longer at its
+    /// default (a rule set it), or, for the body, when the rules or sensors read or set it on
+    /// a body: the hand of `std::grid` has a grip, not a colour or a lid.
     pub fn render(&self) -> String {
+        let letters = self.letters();
+        let used = used_properties(&self.model);
         let mut s = String::new();
         let w = self.model.width.min(40);
         let h = self.model.height.min(40);
@@ -229,21 +247,58 @@ impl World {
                 let top = self
                     .entities
                     .iter()
-                    .filter(|e| e.present && e.props.get("at") == Some(&Val::Position(x, y)))
-                    .max_by_key(|e| (e.def.kind == EntityKind::Body, e.arrived));
-                let c = match top {
-                    Some(e) if e.def.kind == EntityKind::Body => 'H',
-                    Some(e) => e.def.name.chars().next().unwrap_or('o'),
-                    None => '.',
-                };
-                s.push(c);
+                    .enumerate()
+                    .filter(|(_, e)| e.present && e.props.get("at") == Some(&Val::Position(x, y)))
+                    .max_by_key(|(_, e)| (e.def.kind == EntityKind::Body, e.arrived));
+                s.push(top.map(|(i, _)| letters[i]).unwrap_or('.'));
                 s.push(' ');
             }
             s.pop();
             s.push('\n');
         }
+        if self.model.width > w || self.model.height > h {
+            s.push_str(&format!(
+                "(the first {w} x {h} cells of {} x {})\n",
+                self.model.width, self.model.height
+            ));
+        }
+        let legend: Vec<String> = self
+            .entities
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.present)
+            .map(|(i, e)| {
+                let body = if e.def.kind == EntityKind::Body {
+                    " (body)"
+                } else {
+                    ""
+                };
+                format!("{} {}{body}", letters[i], e.def.name)
+            })
+            .collect();
+        if !legend.is_empty() {
+            s.push_str(&format!("legend: {}\n", legend.join(", ")));
+        }
         for e in self.entities.iter().filter(|e| e.present) {
-            let props: Vec<String> = e.props.iter().map(|(k, v)| format!("{k}: {v}")).collect();
+            // Every object shares the object properties the rules use, so only a body (there
+            // is one) is shown with what the rules use of it.
+            let has = |k: &str, v: &Val| {
+                k == "at"
+                    || e.def.given.iter().any(|g| g == k)
+                    || (e.def.kind == EntityKind::Body
+                        && used.contains(&(EntityKind::Body, k.to_string())))
+                    || self
+                        .model
+                        .properties
+                        .get(k)
+                        .is_none_or(|p| p.default.as_ref() != Some(v))
+            };
+            let props: Vec<String> = e
+                .props
+                .iter()
+                .filter(|(k, v)| has(k, v))
+                .map(|(k, v)| format!("{k}: {v}"))
+                .collect();
             let kind = if e.def.kind == EntityKind::Body {
                 "body"
             } else {
@@ -256,6 +311,37 @@ impl World {
             ));
         }
         s
+    }
+
+    /// One letter per entity for the map, distinct: the first letter of its name (a capital
+    /// for a body), else the next letter of its name not yet taken, else any free letter.
+    fn letters(&self) -> Vec<char> {
+        let mut taken: Vec<char> = Vec::new();
+        let mut out = Vec::new();
+        for e in &self.entities {
+            let body = e.def.kind == EntityKind::Body;
+            let case = |c: char| {
+                if body {
+                    c.to_ascii_uppercase()
+                } else {
+                    c.to_ascii_lowercase()
+                }
+            };
+            let free = |c: &char| !taken.contains(c);
+            let pick = e
+                .def
+                .name
+                .chars()
+                .filter(|c| c.is_ascii_alphabetic())
+                .map(case)
+                .find(free)
+                .or_else(|| ('a'..='z').map(case).find(free))
+                .or_else(|| ('0'..='9').find(free))
+                .unwrap_or('?');
+            taken.push(pick);
+            out.push(pick);
+        }
+        out
     }
 
     // ---- evaluation ------------------------------------------------------------------------
@@ -420,6 +506,109 @@ impl World {
             props,
         }
     }
+}
+
+/// The kind of entity an expression refers to, given the kinds of the binder slots.
+type KindOf<'a> = dyn Fn(&Expr, &[Option<EntityKind>]) -> Option<EntityKind> + 'a;
+
+/// (kind, property) for every property the rules and sensors read or set on an entity of
+/// that kind (through a binder, or by naming the entity).
+fn used_properties(model: &WorldModel) -> std::collections::BTreeSet<(EntityKind, String)> {
+    let mut out = std::collections::BTreeSet::new();
+    let named = |n: &str| {
+        model
+            .entities
+            .iter()
+            .find(|e| e.name == n)
+            .map(|e| e.kind)
+            .unwrap_or(EntityKind::Object)
+    };
+    let kind_of = |e: &Expr, slots: &[Option<EntityKind>]| match &e.kind {
+        ExprKind::Var(s) => slots.get(*s).copied().flatten(),
+        ExprKind::Entity(n) => Some(named(n)),
+        _ => None,
+    };
+    fn walk(
+        e: &Expr,
+        slots: &[Option<EntityKind>],
+        kind_of: &KindOf,
+        out: &mut std::collections::BTreeSet<(EntityKind, String)>,
+    ) {
+        match &e.kind {
+            ExprKind::Prop(b, p) => {
+                if let Some(k) = kind_of(b, slots) {
+                    out.insert((k, p.clone()));
+                }
+                walk(b, slots, kind_of, out);
+            }
+            ExprKind::PosX(a) | ExprKind::PosY(a) | ExprKind::Not(a) | ExprKind::Neg(a) => {
+                walk(a, slots, kind_of, out)
+            }
+            ExprKind::MakePos(a, b) | ExprKind::Binary(_, a, b) => {
+                walk(a, slots, kind_of, out);
+                walk(b, slots, kind_of, out);
+            }
+            ExprKind::Call(_, args) => args.iter().for_each(|a| walk(a, slots, kind_of, out)),
+            _ => {}
+        }
+    }
+    // Each condition with what is computed under it: a rule's effects, a sensor's fields.
+    let scopes = model
+        .rules
+        .iter()
+        .map(|r| (&r.cond, &r.effects[..], &[][..]))
+        .chain(
+            model
+                .sensors
+                .iter()
+                .map(|s| (&s.cond, &[][..], &s.fields[..])),
+        );
+    for (cond, effects, fields) in scopes {
+        let mut slots = vec![None; cond.slots];
+        for c in &cond.clauses {
+            match c {
+                Clause::Bind { kind, slot, .. } | Clause::Absent { kind, slot, .. } => {
+                    if let Some(x) = slots.get_mut(*slot) {
+                        *x = Some(*kind);
+                    }
+                }
+                Clause::Test(_) => {}
+            }
+        }
+        let mut exprs: Vec<&Expr> = Vec::new();
+        for c in &cond.clauses {
+            match c {
+                Clause::Bind { at, .. } => exprs.extend(at.iter()),
+                Clause::Absent { at, filter, .. } => {
+                    exprs.extend(at.iter());
+                    exprs.extend(filter.iter());
+                }
+                Clause::Test(e) => exprs.push(e),
+            }
+        }
+        exprs.extend(fields.iter().map(|f| &f.value));
+        for e in effects {
+            match e {
+                Effect::Set {
+                    target,
+                    prop,
+                    value,
+                    ..
+                } => {
+                    if let Some(k) = kind_of(target, &slots) {
+                        out.insert((k, prop.clone()));
+                    }
+                    exprs.push(value);
+                }
+                Effect::Emit { fields, .. } => exprs.extend(fields.iter().map(|f| &f.value)),
+                Effect::Remove { .. } => {}
+            }
+        }
+        for e in exprs {
+            walk(e, &slots, &kind_of, &mut out);
+        }
+    }
+    out
 }
 
 /// The binder slots and parameters of one match.
@@ -591,8 +780,10 @@ struct Change {
 
 impl World {
     /// Run one checked call: match the rules, detect conflicts, apply.
-    fn step(&mut self, call: &ActionCall) -> Result<(), WorldError> {
+    fn step(&mut self, call: &ActionCall) -> Result<Outcome, WorldError> {
         let mut sets: Vec<Change> = Vec::new();
+        // The first effect that would leave the grid: the whole action is then blocked.
+        let mut blocked: Option<Box<Problem>> = None;
         // (entity, property) → the first change of it: every later one agrees with it.
         let mut first_set: HashMap<(usize, String), usize> = HashMap::new();
         let mut removes: Vec<usize> = Vec::new();
@@ -621,6 +812,12 @@ impl World {
                                 continue;
                             };
                             let v = coerce(v, self.model.properties.get(prop).map(|p| p.ty));
+                            if blocked.is_none()
+                                && let Some(b) =
+                                    self.off_grid(&v, t, &r.name, &call.to_string(), *span)
+                            {
+                                blocked = Some(b);
+                            }
                             if let Some(err) = self.check_value(prop, &v, t, &r.name, *span) {
                                 failure.get_or_insert(err);
                                 continue;
@@ -671,6 +868,9 @@ impl World {
             return Err(f);
         }
         self.emitted.clear();
+        if let Some(b) = blocked {
+            return Ok(Outcome::Blocked(b));
+        }
         // Emitted observations report the world as the rules saw it: before the step.
         for (sensor, fields, env) in emits {
             let o = self.observe(&sensor, false, &fields, &env);
@@ -688,11 +888,42 @@ impl World {
             self.entities[t].present = false;
         }
         self.reindex();
-        Ok(())
+        Ok(Outcome::Done)
     }
 
-    /// A value a rule is about to set must fit the property (a position inside the grid, a
-    /// number inside its range).
+    /// A position off the grid blocks the action (`dps::world::blocked`): what a push against
+    /// the edge of the table does.
+    fn off_grid(
+        &self,
+        v: &Val,
+        entity: usize,
+        rule: &str,
+        action: &str,
+        span: Span,
+    ) -> Option<Box<Problem>> {
+        let Val::Position(x, y) = v else {
+            return None;
+        };
+        if (0..self.model.width).contains(x) && (0..self.model.height).contains(y) {
+            return None;
+        }
+        let name = &self.entities[entity].def.name;
+        Some(Box::new(
+            Problem::at(
+                "dps::world::blocked",
+                format!(
+                    "`{action}` is blocked: rule `{rule}` would move `{name}` to `({x}, {y})`, outside the {} x {} grid",
+                    self.model.width, self.model.height
+                ),
+                span,
+                "this effect",
+            )
+            .help("nothing changed; the agent perceives the world as it was. To avoid the attempt, guard the rule with `inside(x, y)`")
+            .resolve(&self.sources),
+        ))
+    }
+
+    /// A number a rule is about to set must fit the property's range.
     fn check_value(
         &self,
         prop: &str,
@@ -702,23 +933,6 @@ impl World {
         span: Span,
     ) -> Option<WorldError> {
         let name = &self.entities[entity].def.name;
-        if let Val::Position(x, y) = v
-            && (!(0..self.model.width).contains(x) || !(0..self.model.height).contains(y))
-        {
-            return Some(Box::new(
-                Problem::at(
-                    "dps::world::outside_grid",
-                    format!("rule `{rule}` moves `{name}` to `({x}, {y})`, outside the grid"),
-                    span,
-                    "this effect",
-                )
-                .help(format!(
-                    "keep positions inside the {} x {} grid",
-                    self.model.width, self.model.height
-                ))
-                .resolve(&self.sources),
-            ));
-        }
         if let (Some((lo, hi)), Some(x)) = (
             self.model.properties.get(prop).and_then(|p| p.range),
             v.as_f64(),
@@ -759,7 +973,7 @@ impl World {
 
     /// Carry out one action, with the world's own diagnostic on failure (what `dps simulate`
     /// prints); [`Body::act`] wraps the same in a [`BodyError`].
-    pub fn perform(&mut self, call: &ActionCall) -> Result<(), WorldError> {
+    pub fn perform(&mut self, call: &ActionCall) -> Result<Outcome, WorldError> {
         check_call(&self.spec, call).map_err(Box::new)?;
         self.step(call)
     }
@@ -795,9 +1009,12 @@ impl Body for World {
                 BodyError::new(p.message.clone()).with_help(p.help.clone().unwrap_or_default())
             );
         }
-        self.step(call).map_err(|p| {
+        let outcome = self.step(call).map_err(|p| {
             BodyError::from_diagnostic(format!("the world could not carry out `{call}`"), *p)
         })?;
-        Ok(Performed::Done)
+        Ok(match outcome {
+            Outcome::Done => Performed::Done,
+            Outcome::Blocked(p) => Performed::Refused(p.message),
+        })
     }
 }

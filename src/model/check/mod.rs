@@ -43,7 +43,6 @@ const MAX_GRID_SIDE: i64 = 1000;
 
 struct Checker<'a> {
     problems: Vec<Problem>,
-    #[allow(dead_code)]
     sources: &'a Sources,
     width: i64,
     height: i64,
@@ -198,6 +197,39 @@ pub fn check(files: &[(FileId, ast::File)], sources: &Sources) -> Result<Checked
             )
             .help("declare the agent's hand, e.g. `body hand { at: (0, 0) }`"),
         );
+    }
+
+    // One body: rules bind `body b` and sensors report "the body", so a second one would move
+    // and grip in lockstep with the first, and no observation could say whose it is.
+    let bodies: Vec<&EntityDef> = entities
+        .iter()
+        .filter(|e| e.kind == EntityKind::Body)
+        .collect();
+    if let [first, rest @ ..] = bodies.as_slice() {
+        for b in rest {
+            let name_span = |e: &EntityDef| {
+                c.entity_names
+                    .get(&e.name)
+                    .map(|(_, s)| *s)
+                    .unwrap_or(e.span)
+            };
+            c.problems.push(
+                Problem::at(
+                    "dps::check::two_bodies",
+                    format!(
+                        "`{}` is a second body; the agent has one, `{}`",
+                        b.name, first.name
+                    ),
+                    name_span(b),
+                    "a second body",
+                )
+                .label(name_span(first), "the agent's body")
+                .help(format!(
+                    "rules such as std::grid's act on every `body b` at once and sensors cannot say whose body they report; declare `{}` as an `object`",
+                    b.name
+                )),
+            );
+        }
     }
 
     // Actions.
@@ -861,6 +893,7 @@ impl Checker<'_> {
             name: e.name.name.clone(),
             kind,
             props,
+            given: e.props.iter().map(|p| p.name.name.clone()).collect(),
             span: e.name.span,
         })
     }
