@@ -10,12 +10,16 @@ pub mod body;
 pub mod cli;
 // Experiment stages: agent + body, producing step records.
 pub mod experiment;
+// `dps fmt`: the canonical layout of `.dps` files.
+pub mod fmt;
 // Reading and writing files safely: bounded reads, exclusive temporary files.
 pub mod files;
 // Robot bodies over YARP.
 pub mod hardware;
 // AST → checked model (imports, names, types, ranges).
 pub mod model;
+// `dps lsp`: the language server (diagnostics, hover, definitions, completion, formatting).
+pub mod lsp;
 // Traces, graphs and plots.
 pub mod output;
 // Source text → AST with spans.

@@ -9,7 +9,9 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 pub mod check;
 pub mod eval;
+pub mod fmt;
 pub mod graph;
+pub mod lsp;
 pub mod prepare;
 pub mod run;
 pub mod serve;
@@ -59,6 +61,21 @@ pub enum Command {
     Serve(ServeArgs),
     /// Run worlds over many seeds: how often play reaches each goal, and exploit again.
     Eval(EvalArgs),
+    /// Format `.dps` files in place (`--check`: only list those that would change).
+    Fmt(FmtArgs),
+    /// Run the language server (LSP over stdio), for editors.
+    Lsp,
+}
+
+#[derive(Debug, Args)]
+pub struct FmtArgs {
+    /// The `.dps` files (or folders of them) to format; `-` formats standard input to
+    /// standard output.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Change nothing: list the files that would change, and exit 1 if there are any.
+    #[arg(long)]
+    pub check: bool,
 }
 
 #[derive(Debug, Args)]
@@ -288,6 +305,8 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Graph(a) => graph::run(&a),
         Command::Serve(a) => serve::run(&a),
         Command::Eval(a) => eval::run(&a),
+        Command::Fmt(a) => fmt::run(&a),
+        Command::Lsp => lsp::run(),
     }
 }
 
