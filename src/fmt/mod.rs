@@ -85,10 +85,13 @@ fn spaced_before_paren(word: &str) -> bool {
 
 /// Whether a space goes between two tokens on one line.
 fn space(src: &str, p: &Token, n: &Token) -> bool {
-    if p.is_comment() || n.is_comment() {
+    let (pt, nt) = (p.text(src), n.text(src));
+    if n.is_comment() {
         return true;
     }
-    let (pt, nt) = (p.text(src), n.text(src));
+    if p.is_comment() {
+        return !(n.kind == Kind::Punct && matches!(nt, "," | ";" | ")"));
+    }
     if p.unary {
         return false;
     }
