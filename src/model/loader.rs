@@ -10,6 +10,8 @@ use super::Scenario;
 pub enum Root<'a> {
     Path(&'a Path),
     Text(&'a str, &'a str),
+    /// An editor's unsaved text of the file at this path (imports relative to its folder).
+    TextAt(&'a Path, &'a str),
 }
 
 /// Where a module comes from: a standard module or a file.
@@ -40,6 +42,12 @@ struct Loader {
 }
 
 pub fn load(root: Root) -> Result<Scenario, Diagnostics> {
+    load_unresolved(root).map_err(|(problems, sources)| finish(problems, &sources))
+}
+
+/// [`load`], but the problems keep their spans as found (for an editor, which maps them to
+/// its own positions), with the sources they point into.
+pub fn load_unresolved(root: Root) -> Result<Scenario, (Vec<Problem>, Sources)> {
     let mut l = Loader {
         sources: Sources::default(),
         problems: Vec::new(),
@@ -69,6 +77,13 @@ pub fn load(root: Root) -> Result<Scenario, Diagnostics> {
             l.module(Key::Root, id, PathBuf::from("."), None);
             PathBuf::from(name)
         }
+        Root::TextAt(p, text) => {
+            let key = Key::File(p.canonicalize().unwrap_or_else(|_| p.to_path_buf()));
+            let id = l.sources.add(p.display().to_string(), text);
+            let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+            l.module(key, id, dir, None);
+            p.to_path_buf()
+        }
     };
     let mut problems = std::mem::take(&mut l.problems);
     let version = l
@@ -90,10 +105,10 @@ pub fn load(root: Root) -> Result<Scenario, Diagnostics> {
             hardware,
             version,
         }),
-        Ok(_) => Err(finish(problems, &l.sources)),
+        Ok(_) => Err((problems, l.sources)),
         Err(more) => {
             problems.extend(more);
-            Err(finish(problems, &l.sources))
+            Err((problems, l.sources))
         }
     }
 }

@@ -57,6 +57,12 @@ pub fn load(path: &Path) -> Result<Scenario, Diagnostics> {
     loader::load(loader::Root::Path(path))
 }
 
+/// Check an editor's text of the file at `path` (imports resolved from its folder, as
+/// [`load`] does); the problems keep their spans as found, with the sources they point into.
+pub fn load_text_at(path: &Path, source: &str) -> Result<Scenario, (Vec<Problem>, Sources)> {
+    loader::load_unresolved(loader::Root::TextAt(path, source))
+}
+
 /// Load and check a scenario from text; `name` is shown in diagnostics, and relative imports
 /// are resolved from the current directory.
 pub fn load_str(name: &str, source: &str) -> Result<Scenario, Diagnostics> {
