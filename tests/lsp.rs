@@ -361,3 +361,24 @@ fn a_document_that_does_not_parse_still_gets_a_diagnostic_and_unknown_requests_a
     c.request("shutdown", json!(null));
     c.notify("exit", json!(null));
 }
+
+#[test]
+fn the_vscode_extension_starts_dps_lsp_for_dps_files() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("editors/vscode");
+    let pkg: Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("package.json")).unwrap()).unwrap();
+    assert_eq!(pkg["main"], "./extension.js");
+    assert!(
+        pkg["activationEvents"]
+            .as_array()
+            .unwrap()
+            .contains(&json!("onLanguage:dps"))
+    );
+    assert_eq!(
+        pkg["contributes"]["configuration"]["properties"]["dps.path"]["default"],
+        "dps"
+    );
+    assert!(pkg["dependencies"]["vscode-languageclient"].is_string());
+    let js = std::fs::read_to_string(root.join("extension.js")).unwrap();
+    assert!(js.contains("args: ['lsp']") && js.contains("language: 'dps'"));
+}
