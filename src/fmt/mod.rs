@@ -162,6 +162,25 @@ fn layout(src: &str, toks: &[Token]) -> String {
             }
         }
     }
+    // The next token that is not a comment, at or after each index (comment lines are
+    // indented as what follows them).
+    let mut next_code: Vec<Option<usize>> = vec![None; n + 1];
+    for i in (0..n).rev() {
+        next_code[i] = if toks[i].is_comment() {
+            next_code[i + 1]
+        } else {
+            Some(i)
+        };
+    }
+    // The last token before each index that is not a comment.
+    let mut code_before: Vec<Option<usize>> = vec![None; n];
+    for i in 1..n {
+        code_before[i] = if toks[i - 1].is_comment() {
+            code_before[i - 1]
+        } else {
+            Some(i - 1)
+        };
+    }
     let opens = |i: usize| exploded[i] && is_open(src, &toks[i]);
     let closes = |i: usize| exploded[i] && is_close(src, &toks[i]);
 
@@ -201,12 +220,12 @@ fn layout(src: &str, toks: &[Token]) -> String {
             } else {
                 let base = open.last().map(|o| o.indent + 2).unwrap_or(0);
                 let starts_element = if t.is_comment() {
-                    match toks[i..].iter().position(|x| !x.is_comment()) {
-                        Some(k) => closes(i + k) || starts_element(src, toks, i + k, &open),
+                    match next_code[i] {
+                        Some(k) => closes(k) || starts_element(src, toks, &code_before, k, &open),
                         None => true,
                     }
                 } else {
-                    starts_element(src, toks, i, &open)
+                    starts_element(src, toks, &code_before, i, &open)
                 };
                 base + if starts_element { 0 } else { 2 }
             };
@@ -242,7 +261,13 @@ fn layout(src: &str, toks: &[Token]) -> String {
 
 /// Whether token `i`, first on its line, starts an element of the innermost open bracket's
 /// list (or a top-level item) rather than continuing one.
-fn starts_element(src: &str, toks: &[Token], i: usize, open: &[Open]) -> bool {
+fn starts_element(
+    src: &str,
+    toks: &[Token],
+    code_before: &[Option<usize>],
+    i: usize,
+    open: &[Open],
+) -> bool {
     let t = &toks[i];
     let Some(bracket) = open.last() else {
         return t.item_start;
@@ -250,8 +275,7 @@ fn starts_element(src: &str, toks: &[Token], i: usize, open: &[Open]) -> bool {
     if t.block_item_start {
         return true;
     }
-    let before = toks[..i].iter().rposition(|x| !x.is_comment());
-    if let Some(b) = before
+    if let Some(b) = code_before[i]
         && (b == bracket.token
             || (toks[b].kind == Kind::Punct && matches!(toks[b].text(src), "," | ";")))
     {

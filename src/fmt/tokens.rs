@@ -110,9 +110,10 @@ pub fn tokens(source: &str) -> Result<Vec<Token>, Unparsable> {
     }
     // The opening brace of each forced block is the first `{` inside it.
     for &b in &facts.forced_blocks {
-        if let Some(t) = out
+        let from = out.partition_point(|t| t.start < b);
+        if let Some(t) = out[from..]
             .iter_mut()
-            .find(|t| t.start >= b && t.kind == Kind::Punct && t.text(source) == "{")
+            .find(|t| t.kind == Kind::Punct && t.text(source) == "{")
         {
             t.forced_open = true;
         }

@@ -107,7 +107,12 @@ impl Index {
     /// Index a document (at `path`, if it has one) and what it imports. `None` when the
     /// document does not parse.
     pub fn build(path: Option<&Path>, text: &str, stdlib_dir: Option<&Path>) -> Option<Index> {
-        let doc = syntax::parse_file(FileId(0), text).ok()?;
+        // A leading byte-order mark parses as the 3 spaces of its length, so offsets stay.
+        let parsed = match text.strip_prefix(crate::syntax::source::BOM) {
+            Some(rest) => syntax::parse_file(FileId(0), &format!("   {rest}")),
+            None => syntax::parse_file(FileId(0), text),
+        };
+        let doc = parsed.ok()?;
         let mut ix = Index::default();
         ix.files.push(IndexedFile {
             module: path
