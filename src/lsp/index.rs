@@ -511,4 +511,12 @@ mod tests {
             reach.hover
         );
     }
+
+    #[test]
+    fn a_byte_order_mark_keeps_offsets() {
+        let text = "\u{feff}action open\n";
+        let ix = Index::build(None, text, None).unwrap();
+        let open = ix.defs.iter().find(|d| d.name == "open").unwrap();
+        assert_eq!(&text[open.name_span.0..open.name_span.1], "open");
+    }
 }
