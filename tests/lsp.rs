@@ -30,6 +30,16 @@ agent {
 }
 ";
 
+/// The labels of a completion answer.
+fn labels_of(items: &Value) -> Vec<String> {
+    items
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["label"].as_str().unwrap().to_string())
+        .collect()
+}
+
 struct Client {
     child: Child,
     stdin: ChildStdin,
@@ -233,24 +243,18 @@ fn an_editor_session_from_initialize_to_exit() {
     // Completion: after `b.` only properties; elsewhere entities, actions, sensors, keywords.
     let dot = line10.find("b.grip").unwrap() as u32 + 2;
     let items = c.request("textDocument/completion", at(10, dot, &uri));
-    let labels: Vec<&str> = items
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["label"].as_str().unwrap())
-        .collect();
-    assert!(labels.contains(&"grip") && labels.contains(&"lid") && labels.contains(&"colour"));
+    let labels = labels_of(&items);
     assert!(
-        !labels.contains(&"reach") && !labels.contains(&"cube"),
+        labels.iter().any(|l| l == "grip")
+            && labels.iter().any(|l| l == "lid")
+            && labels.iter().any(|l| l == "colour")
+    );
+    assert!(
+        !labels.iter().any(|l| l == "reach") && !labels.iter().any(|l| l == "cube"),
         "{labels:?}"
     );
     let items = c.request("textDocument/completion", at(16, 12, &uri));
-    let labels: Vec<&str> = items
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["label"].as_str().unwrap())
-        .collect();
+    let labels = labels_of(&items);
     for want in [
         "cube",
         "hand",
@@ -261,7 +265,10 @@ fn an_editor_session_from_initialize_to_exit() {
         "lid",
         "bootstrap",
     ] {
-        assert!(labels.contains(&want), "{want} missing from {labels:?}");
+        assert!(
+            labels.iter().any(|l| l == want),
+            "{want} missing from {labels:?}"
+        );
     }
 
     // Fixing the typo clears the diagnostics.

@@ -188,31 +188,21 @@ impl Server {
         let id = req.id.clone();
         let method = req.method.clone();
         let result = match method.as_str() {
-            HoverRequest::METHOD => req
-                .extract::<lsp_types::HoverParams>(HoverRequest::METHOD)
-                .map_err(|e| format!("{e:?}"))
-                .map(|(_, p)| {
-                    let at = p.text_document_position_params;
-                    serde_json::to_value(self.hover(&at.text_document.uri, at.position))
-                }),
-            GotoDefinition::METHOD => req
-                .extract::<lsp_types::GotoDefinitionParams>(GotoDefinition::METHOD)
-                .map_err(|e| format!("{e:?}"))
-                .map(|(_, p)| {
-                    let at = p.text_document_position_params;
-                    serde_json::to_value(self.definition(&at.text_document.uri, at.position))
-                }),
-            Completion::METHOD => req
-                .extract::<lsp_types::CompletionParams>(Completion::METHOD)
-                .map_err(|e| format!("{e:?}"))
-                .map(|(_, p)| {
-                    let at = p.text_document_position;
-                    serde_json::to_value(self.completion(&at.text_document.uri, at.position))
-                }),
-            Formatting::METHOD => req
-                .extract::<lsp_types::DocumentFormattingParams>(Formatting::METHOD)
-                .map_err(|e| format!("{e:?}"))
-                .map(|(_, p)| serde_json::to_value(self.format(&p.text_document.uri))),
+            HoverRequest::METHOD => answer(req, |p: lsp_types::HoverParams| {
+                let at = p.text_document_position_params;
+                self.hover(&at.text_document.uri, at.position)
+            }),
+            GotoDefinition::METHOD => answer(req, |p: lsp_types::GotoDefinitionParams| {
+                let at = p.text_document_position_params;
+                self.definition(&at.text_document.uri, at.position)
+            }),
+            Completion::METHOD => answer(req, |p: lsp_types::CompletionParams| {
+                let at = p.text_document_position;
+                self.completion(&at.text_document.uri, at.position)
+            }),
+            Formatting::METHOD => answer(req, |p: lsp_types::DocumentFormattingParams| {
+                self.format(&p.text_document.uri)
+            }),
             other => {
                 return Response::new_err(
                     id,
@@ -324,7 +314,7 @@ impl Server {
             items.push(item(&d.name, kind, d.signature.clone()));
         }
         if !after_dot {
-            for k in KEYWORDS {
+            for k in crate::syntax::KEYWORDS.iter().chain(BLOCK_WORDS) {
                 items.push(item(k, CompletionItemKind::KEYWORD, "keyword".into()));
             }
         }
@@ -340,6 +330,18 @@ impl Server {
         let all: Range = LineIndex::new(&doc.text).all();
         Some(vec![TextEdit::new(all, formatted)])
     }
+}
+
+/// A request's parameters handed to `f`, and its answer as JSON (the outer error: the
+/// parameters did not fit the method).
+fn answer<P: serde::de::DeserializeOwned, R: serde::Serialize>(
+    req: Request,
+    f: impl FnOnce(P) -> R,
+) -> Result<Result<serde_json::Value, serde_json::Error>, String> {
+    let method = req.method.clone();
+    req.extract::<P>(&method)
+        .map_err(|e| format!("{e:?}"))
+        .map(|(_, p)| serde_json::to_value(f(p)))
 }
 
 fn item(label: &str, kind: CompletionItemKind, detail: String) -> CompletionItem {
@@ -363,52 +365,9 @@ fn publish(uri: Uri, diagnostics: Vec<lsp_types::Diagnostic>) -> Notification {
     )
 }
 
-/// The words of the language, offered by completion (the grammar's keywords and the literal
-/// words of its blocks).
-const KEYWORDS: &[&str] = &[
-    "use",
-    "grid",
-    "property",
-    "body",
-    "object",
-    "sensor",
-    "action",
-    "rule",
-    "agent",
-    "experiment",
-    "hardware",
-    "stage",
-    "on",
-    "when",
-    "set",
-    "remove",
-    "emit",
-    "top",
-    "no",
-    "at",
-    "and",
-    "or",
-    "not",
-    "true",
-    "false",
-    "for",
-    "where",
-    "in",
-    "reset",
-    "add",
-    "until",
-    "run",
-    "after",
-    "each",
-    "bootstrap",
-    "expect",
-    "cell",
-    "noise",
-    "sends",
-    "observe",
-    "as",
-    "from",
-    "most",
+/// The words of the language that are not reserved (the literal words of types and blocks);
+/// completion offers them with the grammar's reserved words (`syntax::KEYWORDS`).
+const BLOCK_WORDS: &[&str] = &[
     "symbol",
     "bool",
     "position",
