@@ -80,6 +80,8 @@ impl Client {
         let mut child = Command::new(env!("CARGO_BIN_EXE_dps"))
             .arg("lsp")
             .env("XDG_CACHE_HOME", cache)
+            // Not the documents' folder: imports must resolve from each document's path.
+            .current_dir(cache)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -388,4 +390,70 @@ fn the_vscode_extension_starts_dps_lsp_for_dps_files() {
     assert!(pkg["dependencies"]["vscode-languageclient"].is_string());
     let js = std::fs::read_to_string(root.join("extension.js")).unwrap();
     assert!(js.contains("args: ['lsp']") && js.contains("language: 'dps'"));
+}
+
+#[test]
+fn relative_imports_resolve_from_the_documents_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("lib")).unwrap();
+    let walls = dir.path().join("lib/walls.dps");
+    std::fs::write(
+        &walls,
+        "// Walls block the hand.\nproperty wall: bool = false\n",
+    )
+    .unwrap();
+    let world = dir.path().join("world.dps");
+    let text = "use std::grid\nuse \"lib/walls.dps\"\ngrid 5 x 5\nbody hand { at: (0, 0) }\nobject w { colour: grey, shape: wall, at: (1, 1), wall: true }\n";
+    std::fs::write(&world, text).unwrap();
+    let uri = format!("file://{}", world.display());
+    let mut c = Client::start(cache.path());
+    c.request(
+        "initialize",
+        json!({"processId": null, "rootUri": null, "capabilities": {}}),
+    );
+    c.notify("initialized", json!({}));
+    c.notify(
+        "textDocument/didOpen",
+        json!({"textDocument": {"uri": uri, "languageId": "dps", "version": 1, "text": text}}),
+    );
+    let d = c.diagnostics();
+    assert_eq!(d["diagnostics"], json!([]), "{d}");
+    // `wall` (line 4 `wall: true`) is defined in lib/walls.dps, line 2.
+    let loc = c.request("textDocument/definition", at(4, 51, &uri));
+    assert_eq!(loc["uri"], format!("file://{}", walls.display()).as_str());
+    assert_eq!(
+        loc["range"],
+        json!({"start": {"line": 1, "character": 9}, "end": {"line": 1, "character": 13}})
+    );
+    let h = c.request("textDocument/hover", at(4, 51, &uri));
+    assert!(
+        h["contents"]["value"]
+            .as_str()
+            .unwrap()
+            .contains("Walls block the hand.")
+    );
+
+    // A problem inside the imported file is shown on its `use` (line 2, 0-based 1).
+    std::fs::write(&walls, "property wall: bool = 3\n").unwrap();
+    c.notify(
+        "textDocument/didSave",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    let d = c.diagnostics();
+    let list = d["diagnostics"].as_array().unwrap();
+    assert_eq!(list.len(), 1, "{d}");
+    assert!(
+        list[0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("walls.dps`: "),
+        "{d}"
+    );
+    assert_eq!(
+        list[0]["range"],
+        json!({"start": {"line": 1, "character": 0}, "end": {"line": 1, "character": 19}})
+    );
+    c.request("shutdown", json!(null));
+    c.notify("exit", json!(null));
 }
