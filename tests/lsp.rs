@@ -237,6 +237,21 @@ fn an_editor_session_from_initialize_to_exit() {
         loc["range"],
         json!({"start": {"line": line, "character": 7}, "end": {"line": line, "character": 12}})
     );
+    // Definition of the sensor `proprioception` (line 14, after `expect `): std::senses.
+    let line14 = WORLD.lines().nth(14).unwrap();
+    let sensor = line14.find("proprioception").unwrap() as u32 + 1;
+    let loc = c.request("textDocument/definition", at(14, sensor, &uri));
+    let target = loc["uri"].as_str().unwrap();
+    assert!(target.ends_with("/senses.dps"), "{target}");
+    let senses = std::fs::read_to_string(target.strip_prefix("file://").unwrap()).unwrap();
+    let line = senses
+        .lines()
+        .position(|l| l.starts_with("sensor proprioception "))
+        .unwrap();
+    assert_eq!(
+        loc["range"],
+        json!({"start": {"line": line, "character": 7}, "end": {"line": line, "character": 21}})
+    );
     // Definition of the module `std::senses`: the top of its file.
     let loc = c.request("textDocument/definition", at(1, 7, &uri));
     assert!(loc["uri"].as_str().unwrap().ends_with("/senses.dps"));
