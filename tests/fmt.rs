@@ -71,11 +71,11 @@ fn comments(text: &str) -> Vec<String> {
                 i += if b[i] == b'\\' { 2 } else { 1 };
             }
             i += 1;
-        } else if text[i..].starts_with("//") {
+        } else if text.get(i..).is_some_and(|r| r.starts_with("//")) {
             let end = text[i..].find('\n').map(|e| i + e).unwrap_or(text.len());
             out.push(text[i..end].trim_end().to_string());
             i = end;
-        } else if text[i..].starts_with("/*") {
+        } else if text.get(i..).is_some_and(|r| r.starts_with("/*")) {
             let end = text[i + 2..]
                 .find("*/")
                 .map(|e| i + e + 4)
@@ -368,4 +368,73 @@ fn dash_formats_stdin_to_stdout_and_errors_are_diagnostics() {
 
     let out = dps().args(["fmt"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "no files is a usage error");
+}
+
+/// Every `.dps` file below `dir`, recursively, sorted.
+fn dps_files_below(dir: &Path, out: &mut Vec<PathBuf>) {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            dps_files_below(&p, out);
+        } else if p.extension().is_some_and(|x| x == "dps") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn the_test_corpora_that_parse_format_idempotently_and_keep_every_token() {
+    // tests/ui and tests/fuzz hold odd corners of the language (one input per diagnostic,
+    // fuzz finds); those that parse must format, keep their text and be a fixed point.
+    let mut files = Vec::new();
+    dps_files_below(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("tests"),
+        &mut files,
+    );
+    let mut formatted = 0;
+    for path in &files {
+        let Ok(bytes) = std::fs::read(path) else {
+            continue;
+        };
+        let Ok(text) = String::from_utf8(bytes) else {
+            continue;
+        };
+        let Ok(once) = dps::fmt::format("t.dps", &text) else {
+            continue;
+        };
+        formatted += 1;
+        assert_eq!(
+            fmt(&once),
+            once,
+            "{} is not formatted idempotently",
+            path.display()
+        );
+        let ink = |s: &str| -> String {
+            s.trim_start_matches('\u{feff}')
+                .chars()
+                .filter(|c| !c.is_whitespace())
+                .collect()
+        };
+        assert_eq!(
+            ink(&text),
+            ink(&once),
+            "{}: more than whitespace changed",
+            path.display()
+        );
+        assert_eq!(
+            comments(&text),
+            comments(&once),
+            "{}: comments changed",
+            path.display()
+        );
+    }
+    assert!(
+        formatted >= 50,
+        "only {formatted} of {} corpus files parse",
+        files.len()
+    );
 }
