@@ -13,6 +13,7 @@ use crate::experiment::axes;
 use crate::experiment::eval::{
     self, EXPLOIT_SLACK, EvalWorld, RunSummary, Spread, TotalSummary, Variant, WorldSummary,
 };
+use crate::experiment::shard::Header;
 use crate::output::eval_plot;
 
 /// The most runs one evaluation may ask for: beyond this a typo (`1..1000000`) is likelier
@@ -58,6 +59,25 @@ pub fn parse_seeds(spec: &str) -> Result<SeedRange, String> {
 }
 
 pub fn run(args: &EvalArgs) -> CmdResult {
+    let evaluation = evaluate(args)?;
+    let seeds = args.seeds.seeds();
+    if let Some(path) = &args.plot {
+        let svg = eval_plot::render_svg(&evaluation.worlds, &plot_title(&args.files, &seeds))?;
+        std::fs::write(path, svg).map_err(|e| OutputError::new(path, e))?;
+    }
+    let mut out = std::io::stdout().lock();
+    let text = if args.json || args.shard.is_some() {
+        json_output(args, &evaluation)
+    } else {
+        table(&evaluation.worlds, &evaluation.total)
+    };
+    let _ = write!(out, "{text}");
+    Ok(())
+}
+
+/// What `dps eval` computes for these arguments (its `--shard` only), printing nothing but a
+/// progress bar on a terminal; the Python bindings call it too.
+pub fn evaluate(args: &EvalArgs) -> Result<eval::Evaluation, Failure> {
     let files = super::check::expand(&args.files);
     let mut parsed = Vec::new();
     for v in &args.vary {
@@ -102,6 +122,10 @@ pub fn run(args: &EvalArgs) -> CmdResult {
         return Err(Failure::Diagnostics(problems));
     }
     let seeds = args.seeds.seeds();
+    let seeds = match args.shard {
+        Some(shard) => shard.select(&seeds),
+        None => seeds,
+    };
     let total_runs: usize = worlds.iter().map(|w| w.variants.len()).sum::<usize>() * seeds.len();
     if total_runs > MAX_RUNS {
         return Err(Failure::Usage(format!(
@@ -133,18 +157,34 @@ pub fn run(args: &EvalArgs) -> CmdResult {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    if let Some(path) = &args.plot {
-        let svg = eval_plot::render_svg(&evaluation.worlds, &plot_title(&args.files, &seeds))?;
-        std::fs::write(path, svg).map_err(|e| OutputError::new(path, e))?;
+    Ok(evaluation)
+}
+
+/// The `--json` lines, after a shard header with `--shard` (what `dps merge` reads).
+pub fn json_output(args: &EvalArgs, evaluation: &eval::Evaluation) -> String {
+    let mut out = String::new();
+    if let Some(shard) = args.shard {
+        let seeds = args.seeds.seeds();
+        let run = format!(
+            "eval {} --seeds {}..{} --weights {:?} --excitation {:?} --set {:?} --vary {:?}",
+            args.files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(" "),
+            args.seeds.first,
+            args.seeds.last,
+            args.weights,
+            args.excitation,
+            args.set,
+            args.vary
+        );
+        let ran = shard.select(&seeds).len();
+        out.push_str(&Header::new("eval", shard, run, seeds.len(), ran).to_line());
+        out.push('\n');
     }
-    let mut out = std::io::stdout().lock();
-    let text = if args.json {
-        json_lines(&evaluation)
-    } else {
-        table(&evaluation.worlds, &evaluation.total)
-    };
-    let _ = write!(out, "{text}");
-    Ok(())
+    out.push_str(&json_lines(evaluation));
+    out
 }
 
 fn plot_title(files: &[PathBuf], seeds: &[u64]) -> String {
@@ -167,7 +207,7 @@ enum Line<'a> {
 }
 
 /// Each world (and vary point) line followed by its runs' lines, then the total.
-fn json_lines(e: &eval::Evaluation) -> String {
+pub fn json_lines(e: &eval::Evaluation) -> String {
     let mut out = String::new();
     let mut push = |line: Line| {
         out.push_str(&serde_json::to_string(&line).unwrap_or_default());
@@ -213,7 +253,7 @@ fn measured(goal: bool, text: String) -> String {
 }
 
 /// The terminal table: one row per world (and vary point), then the suite's rates.
-fn table(worlds: &[WorldSummary], total: &TotalSummary) -> String {
+pub fn table(worlds: &[WorldSummary], total: &TotalSummary) -> String {
     let name = |w: &WorldSummary| {
         let file = std::path::Path::new(&w.file)
             .file_name()

@@ -10,6 +10,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 pub mod check;
 pub mod eval;
 pub mod graph;
+pub mod merge;
 pub mod prepare;
 pub mod run;
 pub mod serve;
@@ -59,6 +60,8 @@ pub enum Command {
     Serve(ServeArgs),
     /// Run worlds over many seeds: how often play reaches each goal, and exploit again.
     Eval(EvalArgs),
+    /// Merge the outputs of `dps sweep --shard` or `dps eval --shard` into one run's output.
+    Merge(MergeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -155,6 +158,9 @@ pub struct SweepArgs {
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub agent: AgentArgs,
+    /// Run only the K-th of N parts of the grid and print it as JSON lines for `dps merge`.
+    #[arg(long, value_name = "K/N", value_parser = crate::experiment::shard::Shard::parse)]
+    pub shard: Option<crate::experiment::shard::Shard>,
 }
 
 #[derive(Debug, Args)]
@@ -188,6 +194,19 @@ pub struct EvalArgs {
     /// How many runs at once (default: one per core).
     #[arg(long, short, value_name = "N")]
     pub jobs: Option<usize>,
+    /// Run only the K-th of N parts of the seeds and print it as JSON lines for `dps merge`.
+    #[arg(long, value_name = "K/N", value_parser = crate::experiment::shard::Shard::parse)]
+    pub shard: Option<crate::experiment::shard::Shard>,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The files printed by the shards `1/N` … `N/N` of one `dps sweep` or `dps eval --shard`.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Print an evaluation as JSON lines (a sweep is always printed as its `--json` lines).
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -288,6 +307,7 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Graph(a) => graph::run(&a),
         Command::Serve(a) => serve::run(&a),
         Command::Eval(a) => eval::run(&a),
+        Command::Merge(a) => merge::run(&a),
     }
 }
 

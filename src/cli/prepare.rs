@@ -22,19 +22,7 @@ pub struct Prepared {
 /// `--excitation` and `--memory-in`.
 pub fn prepare(file: &Path, args: &AgentArgs) -> Result<Prepared, Failure> {
     let scenario = model::load(file).map_err(|d| Failure::Diagnostics(d.into()))?;
-    let mut config = scenario.agent.clone();
-    if let Some(name) = &args.excitation {
-        config.set_excitation(excitation_model(name)?);
-    }
-    for spec in &args.set {
-        crate::experiment::axes::apply_set(&mut config.readings, spec)
-            .map_err(|e| Failure::Usage(format!("--set: {e}")))?;
-    }
-    config.seed = args.seed;
-    if let Some(spec) = &args.weights {
-        weights::apply_overrides(&mut config.weights, spec)
-            .map_err(|e| Failure::Usage(format!("--weights: {e}")))?;
-    }
+    let config = configure(&scenario, args)?;
     let memory = match &args.memory_in {
         Some(path) => Some(read_memory(
             path,
@@ -49,6 +37,25 @@ pub fn prepare(file: &Path, args: &AgentArgs) -> Result<Prepared, Failure> {
         config,
         memory,
     })
+}
+
+/// The scenario's agent configuration with `--excitation`, `--set`, `--seed` and `--weights`
+/// applied (the Python bindings configure an already loaded scenario with it).
+pub fn configure(scenario: &Scenario, args: &AgentArgs) -> Result<AgentConfig, Failure> {
+    let mut config = scenario.agent.clone();
+    if let Some(name) = &args.excitation {
+        config.set_excitation(excitation_model(name)?);
+    }
+    for spec in &args.set {
+        crate::experiment::axes::apply_set(&mut config.readings, spec)
+            .map_err(|e| Failure::Usage(format!("--set: {e}")))?;
+    }
+    config.seed = args.seed;
+    if let Some(spec) = &args.weights {
+        weights::apply_overrides(&mut config.weights, spec)
+            .map_err(|e| Failure::Usage(format!("--weights: {e}")))?;
+    }
+    Ok(config)
 }
 
 /// `--excitation NAME`: an unknown name is a usage error that lists the models.

@@ -11,6 +11,7 @@ use super::{CmdResult, Failure, SweepArgs};
 use crate::agent::config::{AgentConfig, Readings, Weights};
 use crate::experiment::axes::{self, Axis};
 use crate::experiment::run::RunOptions;
+use crate::experiment::shard::Header;
 use crate::experiment::sim::simulate;
 use crate::experiment::trace::{Record, StepRecord};
 use crate::model::{EntityKind, Scenario};
@@ -31,6 +32,65 @@ pub struct PointResult {
 }
 
 pub fn run(args: &SweepArgs) -> CmdResult {
+    let (scenario, axes, mut results) = points(args)?;
+    if let Some(path) = &args.plot {
+        let chart = sweep_chart(&scenario, &axes, &results, &args.file);
+        let svg = plot::render_svg(&chart)?;
+        std::fs::write(path, svg).map_err(|e| OutputError::new(path, e))?;
+    }
+    let mut out = std::io::stdout().lock();
+    if args.json || args.shard.is_some() {
+        let _ = write!(
+            out,
+            "{}",
+            json_output(args, &scenario, &axes, &mut results)?
+        );
+    } else {
+        let _ = write!(out, "{}", table(&scenario, &axes, &results));
+    }
+    Ok(())
+}
+
+/// The `--json` lines (candidates only with `--candidates`), after a shard header with
+/// `--shard` (what `dps merge` reads); the Python bindings print nothing and call it too.
+pub fn json_output(
+    args: &SweepArgs,
+    scenario: &Scenario,
+    axes: &[Axis],
+    results: &mut [PointResult],
+) -> Result<String, Failure> {
+    let mut out = String::new();
+    if let Some(shard) = args.shard {
+        let config = prepare::configure(scenario, &args.agent)?;
+        let all = axes::grid(&config, axes).map_err(|e| Failure::Usage(format!("--vary: {e}")))?;
+        let run = format!(
+            "sweep {} --vary {:?} --seed {} --weights {:?} --excitation {:?} --set {:?} --memory-in {:?} --candidates {}",
+            args.file.display(),
+            args.vary,
+            args.agent.seed,
+            args.agent.weights,
+            args.agent.excitation,
+            args.agent.set,
+            args.agent.memory_in,
+            args.candidates
+        );
+        let header = Header::new("sweep", shard, run, all.len(), results.len());
+        out.push_str(&header.to_line());
+        out.push('\n');
+    }
+    for r in results {
+        if !args.candidates {
+            r.steps.iter_mut().for_each(|s| s.candidates.clear());
+        }
+        out.push_str(&serde_json::to_string(r).unwrap_or_default());
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// Run every point of the grid (of `--shard`'s part), printing nothing but a progress bar on a
+/// terminal.
+pub fn points(args: &SweepArgs) -> Result<(Scenario, Vec<Axis>, Vec<PointResult>), Failure> {
     let Prepared {
         scenario,
         config,
@@ -41,6 +101,10 @@ pub fn run(args: &SweepArgs) -> CmdResult {
         axes.push(axes::parse_axis(v).map_err(|e| Failure::Usage(format!("--vary: {e}")))?);
     }
     let points = axes::grid(&config, &axes).map_err(|e| Failure::Usage(format!("--vary: {e}")))?;
+    let points = match args.shard {
+        Some(shard) => shard.select(&points),
+        None => points,
+    };
     let bar = if std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(points.len() as u64);
         bar.set_style(
@@ -64,24 +128,8 @@ pub fn run(args: &SweepArgs) -> CmdResult {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let mut results: Vec<PointResult> = results.into_iter().collect::<Result<_, _>>()?;
-    if let Some(path) = &args.plot {
-        let chart = sweep_chart(&scenario, &axes, &results, &args.file);
-        let svg = plot::render_svg(&chart)?;
-        std::fs::write(path, svg).map_err(|e| OutputError::new(path, e))?;
-    }
-    let mut out = std::io::stdout().lock();
-    if args.json {
-        for r in &mut results {
-            if !args.candidates {
-                r.steps.iter_mut().for_each(|s| s.candidates.clear());
-            }
-            let _ = writeln!(out, "{}", serde_json::to_string(r).unwrap_or_default());
-        }
-    } else {
-        let _ = write!(out, "{}", table(&scenario, &axes, &results));
-    }
-    Ok(())
+    let results: Vec<PointResult> = results.into_iter().collect::<Result<_, _>>()?;
+    Ok((scenario, axes, results))
 }
 
 fn run_point(

@@ -15,7 +15,7 @@ use std::collections::{HashSet, VecDeque};
 use std::time::Instant;
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::agent::config::AgentConfig;
 use crate::body::{ActionCall, Body};
@@ -56,7 +56,7 @@ pub struct EvalWorld {
 }
 
 /// One run: one world, one configuration, one seed.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     pub file: String,
     /// The variant's label (empty without `--vary`).
@@ -91,7 +91,7 @@ pub struct RunSummary {
 }
 
 /// Median and 90th percentile of a list of counts (`None` when the list is empty).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Spread {
     pub median: Option<f64>,
     pub p90: Option<f64>,
@@ -108,7 +108,7 @@ impl Spread {
 }
 
 /// One world under one configuration, over all seeds.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WorldSummary {
     pub file: String,
     pub vary: String,
@@ -146,7 +146,7 @@ pub struct WorldSummary {
 }
 
 /// The whole suite.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TotalSummary {
     pub worlds: usize,
     pub runs: usize,
@@ -353,18 +353,6 @@ fn summarise(
     runs: &[RunSummary],
     fewest: Option<u32>,
 ) -> WorldSummary {
-    let count = |f: &dyn Fn(&RunSummary) -> bool| runs.iter().filter(|r| f(r)).count();
-    let values = |f: &dyn Fn(&RunSummary) -> Option<u32>| -> Vec<f64> {
-        runs.iter().filter_map(f).map(f64::from).collect()
-    };
-    let mean = |f: &dyn Fn(&RunSummary) -> usize| -> f64 {
-        if runs.is_empty() {
-            0.0
-        } else {
-            let sum: usize = runs.iter().map(f).sum();
-            (sum as f64 / runs.len() as f64 * 10.0).round() / 10.0
-        }
-    };
     let mut notes = Vec::new();
     for name in [PLAY, EXPLOIT] {
         match stage(&world.scenario, name) {
@@ -380,12 +368,63 @@ fn summarise(
             "fewest actions not found within {SEARCH_DEPTH} actions"
         ));
     }
-    WorldSummary {
-        file: world.file.clone(),
-        vary: variant.label.clone(),
-        runs: runs.len(),
+    let known = WorldSummary {
         play_goal: has_goal(&world.scenario, PLAY),
         exploit_goal: has_goal(&world.scenario, EXPLOIT),
+        fewest_actions: fewest,
+        note: (!notes.is_empty()).then(|| notes.join("; ")),
+        ..unmeasured(&world.file, &variant.label)
+    };
+    summarise_runs(&known, runs)
+}
+
+/// A world of which nothing is known yet: no goals, no runs.
+fn unmeasured(file: &str, vary: &str) -> WorldSummary {
+    WorldSummary {
+        file: file.to_string(),
+        vary: vary.to_string(),
+        runs: 0,
+        play_goal: false,
+        exploit_goal: false,
+        play_reached: 0,
+        play_executions: Spread::of(&[]),
+        exploit_reached: 0,
+        exploit_executions: Spread::of(&[]),
+        exploit_actions: Spread::of(&[]),
+        exploit_within_fewest_plus_2: 0,
+        fewest_actions: None,
+        first_exploit_chain: 0,
+        schemas: 0.0,
+        chains: 0.0,
+        motor_programs: 0.0,
+        seconds: 0.0,
+        errors: 0,
+        note: None,
+    }
+}
+
+/// A world's summary from its runs; what is known of the world without its runs (file, vary,
+/// goals, fewest actions, note) is taken from `known`. `dps eval` summarises with it, and
+/// merging shards (`experiment::shard`) recomputes a world from all its runs with it.
+pub fn summarise_runs(known: &WorldSummary, runs: &[RunSummary]) -> WorldSummary {
+    let count = |f: &dyn Fn(&RunSummary) -> bool| runs.iter().filter(|r| f(r)).count();
+    let values = |f: &dyn Fn(&RunSummary) -> Option<u32>| -> Vec<f64> {
+        runs.iter().filter_map(f).map(f64::from).collect()
+    };
+    let mean = |f: &dyn Fn(&RunSummary) -> usize| -> f64 {
+        if runs.is_empty() {
+            0.0
+        } else {
+            let sum: usize = runs.iter().map(f).sum();
+            (sum as f64 / runs.len() as f64 * 10.0).round() / 10.0
+        }
+    };
+    WorldSummary {
+        file: known.file.clone(),
+        vary: known.vary.clone(),
+        runs: runs.len(),
+        play_goal: known.play_goal,
+        exploit_goal: known.exploit_goal,
         play_reached: count(&|r| r.play_reached == Some(true)),
         play_executions: Spread::of(&values(&|r| {
             r.play_executions.filter(|_| r.play_reached == Some(true))
@@ -400,18 +439,19 @@ fn summarise(
                 .filter(|_| r.exploit_reached == Some(true))
         })),
         exploit_within_fewest_plus_2: count(&|r| r.exploit_within_fewest_plus_2 == Some(true)),
-        fewest_actions: fewest,
+        fewest_actions: known.fewest_actions,
         first_exploit_chain: count(&|r| r.first_exploit_chain == Some(true)),
         schemas: mean(&|r| r.schemas),
         chains: mean(&|r| r.chains),
         motor_programs: mean(&|r| r.motor_programs),
         seconds: runs.iter().map(|r| r.seconds).sum(),
         errors: count(&|r| r.error.is_some()),
-        note: (!notes.is_empty()).then(|| notes.join("; ")),
+        note: known.note.clone(),
     }
 }
 
-fn total(worlds: &[WorldSummary], seconds: f64) -> TotalSummary {
+/// The suite's rates from its worlds; `seconds` is the elapsed time.
+pub fn total(worlds: &[WorldSummary], seconds: f64) -> TotalSummary {
     let runs: usize = worlds.iter().map(|w| w.runs).sum();
     let goal_runs: usize = worlds.iter().filter(|w| w.play_goal).map(|w| w.runs).sum();
     let play: usize = worlds.iter().map(|w| w.play_reached).sum();

@@ -8,6 +8,8 @@ pub mod eval;
 pub mod memory_file;
 /// Running stages on an environment.
 pub mod run;
+/// Cutting sweeps and evaluations into shards for batch schedulers, and merging them.
+pub mod shard;
 /// The rules world as an environment.
 pub mod sim;
 /// Trace records (JSON lines).
