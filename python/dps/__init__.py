@@ -33,6 +33,20 @@ __all__ = [
 PathLike = Union[str, "os.PathLike[str]"]
 
 
+def _usage_error(message: str) -> DpsError:
+    """A :class:`DpsError` for a bad argument, shaped like the ones the native module raises."""
+    e = DpsError(message)
+    e.code = "dps::usage"
+    e.message = message
+    e.text = f"error: {message}\n"
+    e.help = None
+    e.spans = []
+    e.diagnostics = [
+        {"code": e.code, "message": message, "text": e.text, "help": None, "spans": []}
+    ]
+    return e
+
+
 def _value(v: Any) -> str:
     """A Python value as the command line writes it (``True`` → ``true``)."""
     if isinstance(v, bool):
@@ -305,9 +319,9 @@ def _seeds(seeds: Union[str, int, range, Sequence[int]]) -> str:
         return str(seeds)
     values = list(seeds)
     if not values:
-        raise DpsError("seeds: no seeds were given")
+        raise _usage_error("seeds: no seeds were given")
     if values != list(range(values[0], values[0] + len(values))):
-        raise DpsError(
+        raise _usage_error(
             f"seeds: {values!r} are not consecutive; give a range such as range(1, 21)"
         )
     return f"{values[0]}..{values[-1]}"
