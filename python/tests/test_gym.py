@@ -119,3 +119,18 @@ def test_a_random_agent_is_seeded():
         return [env.step(env.action_space.sample())[4]["action"] for _ in range(10)]
 
     assert episode(3) == episode(3)
+
+
+def test_the_example_plays_both_agents():
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "python" / "examples" / "random_vs_dev_pschema.py"),
+         "--episodes", "2"],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert any(l.startswith("random ") for l in lines), out.stdout
+    assert any(l.startswith("Dev-PSchema  reached the goal in 2/2") for l in lines), out.stdout

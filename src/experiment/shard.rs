@@ -137,12 +137,15 @@ pub struct ShardOutput {
     pub file: String,
     pub header: Header,
     pub lines: Vec<serde_json::Value>,
+    /// The same lines as printed (a sweep's are passed on byte for byte).
+    pub raw: Vec<String>,
 }
 
 /// Read one shard's printed text (`file` names it in errors).
 pub fn read(file: &str, text: &str) -> Result<ShardOutput, MergeError> {
     let mut header = None;
     let mut lines = Vec::new();
+    let mut raw = Vec::new();
     for (i, line) in text
         .lines()
         .enumerate()
@@ -166,6 +169,7 @@ pub fn read(file: &str, text: &str) -> Result<ShardOutput, MergeError> {
             );
         } else {
             lines.push(value);
+            raw.push(line.to_string());
         }
     }
     let header = header.ok_or_else(|| MergeError::Format {
@@ -177,6 +181,7 @@ pub fn read(file: &str, text: &str) -> Result<ShardOutput, MergeError> {
         file: file.into(),
         header,
         lines,
+        raw,
     })
 }
 
@@ -264,10 +269,10 @@ fn merge_sweep(shards: &[ShardOutput]) -> Result<Vec<String>, MergeError> {
     let mut out = Vec::with_capacity(items);
     for i in 0..items {
         let s = &shards[i % n];
-        let line = s.lines.get(i / n).ok_or_else(|| MergeError::Shards {
+        let line = s.raw.get(i / n).ok_or_else(|| MergeError::Shards {
             reason: format!("`{}` has fewer points than its header says", s.file),
         })?;
-        out.push(serde_json::to_string(line).unwrap_or_default());
+        out.push(line.clone());
     }
     if shards.iter().map(|s| s.lines.len()).sum::<usize>() != items {
         return Err(MergeError::Shards {
