@@ -220,8 +220,8 @@ class Scenario:
         """
         native_memory = memory if isinstance(memory, Memory) else None
         memory_path = None if memory is None or native_memory is not None else os.fspath(memory)
-        return Run(
-            self._native.run(
+        try:
+            native = self._native.run(
                 seed=seed,
                 weights=_weights(weights),
                 excitation=excitation,
@@ -232,7 +232,13 @@ class Scenario:
                 accept_mismatched_memory=accept_mismatched_memory,
                 candidates=candidates,
             )
-        )
+        except DpsError as e:
+            # A run that failed part way (a body error): its records and memory up to the
+            # failure are kept on the exception as `e.run`, as `dps run` keeps its trace.
+            partial = getattr(e, "partial_run", None)
+            e.run = Run(partial) if partial is not None else None
+            raise
+        return Run(native)
 
     def load_memory(self, path: PathLike, accept_mismatched_memory: bool = False) -> Memory:
         """A memory file, checked against this scenario as ``--memory-in`` checks it."""

@@ -421,7 +421,7 @@ impl Scenario {
             };
             let mut records = Vec::new();
             let mut ends = Vec::new();
-            let result = dps::experiment::run::run_stages(
+            let failure = dps::experiment::run::run_stages(
                 &scenario.stages,
                 &mut agent,
                 &mut world,
@@ -432,11 +432,11 @@ impl Scenario {
                         ends.push(e.clone());
                     }
                 },
-            );
-            result?;
+            )
+            .err();
             let graph = dps::output::dot::to_json(&agent.graph());
             let summary = dps::cli::run::summary(&agent, &ends);
-            Ok(Run {
+            let run = Run {
                 records,
                 memory: Memory {
                     fingerprint: prepare::fingerprint(&spec, &agent),
@@ -444,7 +444,17 @@ impl Scenario {
                 },
                 graph,
                 summary,
-            })
+            };
+            Ok((run, failure))
+        })
+        .and_then(|(run, failure)| match failure {
+            None => Ok(run),
+            // What was learned up to the failure is not lost: the exception carries the run.
+            Some(e) => {
+                let err = to_py(py, Failure::from(e));
+                err.value(py).setattr("partial_run", Py::new(py, run)?)?;
+                Err(err)
+            }
         })
     }
 

@@ -152,3 +152,33 @@ def test_the_gil_is_released_while_the_agent_plays():
     assert done["seconds"] > 0.2, "the work is too short to tell"
     # Holding the GIL would stop this loop for the whole call.
     assert max(gaps) < done["seconds"] / 2, (max(gaps), done["seconds"])
+
+
+SLIP = """use std::grid
+body hand { at: (1, 0) }
+rule slip: on grasp when body b => set b.at = (b.at.x - 1, b.at.y)
+agent { bootstrap grasp }
+experiment { stage play { at most 5 } }
+"""
+
+
+def test_a_run_that_fails_raises_and_keeps_what_was_learned():
+    # The first grasp moves the hand to (0, 0); the second would move it off the grid.
+    s = dps.load_str("slip.dps", SLIP)
+    with pytest.raises(dps.DpsError) as info:
+        s.run(seed=1)
+    e = info.value
+    assert e.code == "dps::run::body", e.text
+    assert "play" in e.text
+    assert e.run is not None and len(e.run.steps) == 1
+    assert e.run.steps[0]["actions"] == ["grasp"]
+    # The clock counts the failed second execution too, as in the memory `dps run
+    # --memory-out` saves from the same run.
+    assert e.run.memory.time == 2
+
+
+def test_a_world_without_stages_is_a_diagnostic():
+    with pytest.raises(dps.DpsError) as info:
+        dps.load_str("idle.dps", "use std::grid\nbody hand { at: (0, 0) }\n").run()
+    assert info.value.code == "dps::run::no_stages"
+    assert info.value.run is None

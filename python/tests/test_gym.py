@@ -134,3 +134,15 @@ def test_the_example_plays_both_agents():
     lines = out.stdout.splitlines()
     assert any(l.startswith("random ") for l in lines), out.stdout
     assert any(l.startswith("Dev-PSchema  reached the goal in 2/2") for l in lines), out.stdout
+
+
+def test_an_action_the_world_refuses_ends_the_episode():
+    from test_api import SLIP
+
+    env = dps.gym.DpsEnv(dps.load_str("slip.dps", SLIP))
+    env.reset(seed=0)
+    assert env.step("grasp")[3] is False
+    _, reward, terminated, truncated, info = env.step("grasp")
+    assert (reward, terminated, truncated) == (0.0, False, True)
+    assert "grasp" in info["error"]
+    assert env.state()["hand"]["at"] == [0, 0]
