@@ -12,6 +12,7 @@ pub mod eval;
 pub mod fmt;
 pub mod graph;
 pub mod lsp;
+pub mod merge;
 pub mod prepare;
 pub mod run;
 pub mod serve;
@@ -65,6 +66,8 @@ pub enum Command {
     Fmt(FmtArgs),
     /// Run the language server (LSP over stdio), for editors.
     Lsp,
+    /// Merge the outputs of `dps sweep --shard` or `dps eval --shard` into one run's output.
+    Merge(MergeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -174,6 +177,9 @@ pub struct SweepArgs {
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub agent: AgentArgs,
+    /// Run only the K-th of N parts of the grid and print it as JSON lines for `dps merge`.
+    #[arg(long, value_name = "K/N", value_parser = crate::experiment::shard::Shard::parse)]
+    pub shard: Option<crate::experiment::shard::Shard>,
 }
 
 #[derive(Debug, Args)]
@@ -207,6 +213,19 @@ pub struct EvalArgs {
     /// How many runs at once (default: one per core).
     #[arg(long, short, value_name = "N")]
     pub jobs: Option<usize>,
+    /// Run only the K-th of N parts of the seeds and print it as JSON lines for `dps merge`.
+    #[arg(long, value_name = "K/N", value_parser = crate::experiment::shard::Shard::parse)]
+    pub shard: Option<crate::experiment::shard::Shard>,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The files printed by the shards `1/N` … `N/N` of one `dps sweep` or `dps eval --shard`.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Print an evaluation as JSON lines (a sweep is always printed as its `--json` lines).
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -309,6 +328,7 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Eval(a) => eval::run(&a),
         Command::Fmt(a) => fmt::run(&a),
         Command::Lsp => lsp::run(),
+        Command::Merge(a) => merge::run(&a),
     }
 }
 
