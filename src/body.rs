@@ -15,13 +15,53 @@ use serde::{Deserialize, Serialize};
 ///
 /// Positions are reported as separate integer properties (`x`, `y`) so that similarity
 /// (eq. 1) can match them one by one, as the paper's Table 1 does ("at x = 2, y = 2").
-#[derive(Clone, Debug, Serialize, Deserialize)]
+///
+/// Saved and read as the bare JSON value (`true`, `3`, `0.5`, `"red"`): a whole number is an
+/// `Int` (a float when it does not fit), any other number a `Float`.
+#[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
 pub enum Value {
     Bool(bool),
     Int(i64),
     Float(f64),
     Sym(String),
+}
+
+/// Reads a [`Value`] from the token's own type. (serde's `untagged` would buffer each value
+/// and try every variant in turn, building an error message for each miss: most of the time
+/// of loading a large memory.) The result is the one `untagged` gives.
+pub(crate) struct ValueVisitor;
+
+impl<'de> serde::de::Visitor<'de> for ValueVisitor {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a boolean, a number or a symbol")
+    }
+    fn visit_bool<E: serde::de::Error>(self, b: bool) -> Result<Value, E> {
+        Ok(Value::Bool(b))
+    }
+    fn visit_i64<E: serde::de::Error>(self, i: i64) -> Result<Value, E> {
+        Ok(Value::Int(i))
+    }
+    fn visit_u64<E: serde::de::Error>(self, u: u64) -> Result<Value, E> {
+        Ok(i64::try_from(u).map_or(Value::Float(u as f64), Value::Int))
+    }
+    fn visit_f64<E: serde::de::Error>(self, f: f64) -> Result<Value, E> {
+        Ok(Value::Float(f))
+    }
+    fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Value, E> {
+        Ok(Value::Sym(s.to_string()))
+    }
+    fn visit_string<E: serde::de::Error>(self, s: String) -> Result<Value, E> {
+        Ok(Value::Sym(s))
+    }
+}
+
+impl<'de> Deserialize<'de> for Value {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Value, D::Error> {
+        d.deserialize_any(ValueVisitor)
+    }
 }
 
 impl Value {

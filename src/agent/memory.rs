@@ -63,8 +63,8 @@ pub struct Stat {
 }
 
 /// Everything the agent has learned; serialise it to resume a run.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(from = "MemoryData", into = "MemoryData")]
+#[derive(Clone, Debug, Deserialize)]
+#[serde(from = "MemoryData")]
 pub struct Memory {
     pub(crate) schemas: Vec<Schema>,
     pub(crate) chains: ChainStore,
@@ -123,16 +123,32 @@ impl From<MemoryData> for Memory {
     }
 }
 
-impl From<Memory> for MemoryData {
-    fn from(m: Memory) -> MemoryData {
-        MemoryData {
-            version: 1,
-            time: m.time,
-            location_props: m.location_props,
-            schemas: m.schemas,
-            chains: m.chains.into_vec(),
-            stats: m.stats.into_iter().collect(),
+/// The saved form is [`MemoryData`]'s, written from borrowed parts: serde's `into` would
+/// clone the whole memory, indexes included, to save it.
+impl Serialize for Memory {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        struct Chains<'a>(&'a ChainStore);
+        impl Serialize for Chains<'_> {
+            fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+                ser.collect_seq(self.0.iter())
+            }
         }
+        /// As `Vec<(StatKey, Stat)>`: a list of `[key, stat]` pairs.
+        struct Stats<'a>(&'a BTreeMap<StatKey, Stat>);
+        impl Serialize for Stats<'_> {
+            fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+                ser.collect_seq(self.0.iter())
+            }
+        }
+        let mut st = ser.serialize_struct("MemoryData", 6)?;
+        st.serialize_field("version", &1u32)?;
+        st.serialize_field("time", &self.time)?;
+        st.serialize_field("location_props", &self.location_props)?;
+        st.serialize_field("schemas", &self.schemas)?;
+        st.serialize_field("chains", &Chains(&self.chains))?;
+        st.serialize_field("stats", &Stats(&self.stats))?;
+        st.end()
     }
 }
 
@@ -207,6 +223,7 @@ impl ChainStore {
         store
     }
 
+    #[cfg(test)]
     fn into_vec(self) -> Vec<Chain> {
         self.by_id.into_values().collect()
     }
@@ -958,5 +975,32 @@ mod tests {
         let back = ChainStore::from_saved(shuffled);
         let ids: Vec<u32> = back.iter().map(|c| c.id.0).collect();
         assert_eq!(ids, (0..kept.len() as u32).collect::<Vec<_>>());
+    }
+}
+
+/// `DPS_MEMORY_TIMING=FILE cargo test --release --lib memory_load_timing -- --ignored
+/// --nocapture`: how long one saved memory takes to load and save (a measurement for
+/// docs/performance.md, not a timed test: it asserts only that the memory round-trips).
+#[cfg(test)]
+mod timing {
+    #[test]
+    #[ignore]
+    fn memory_load_timing() {
+        let Ok(path) = std::env::var("DPS_MEMORY_TIMING") else {
+            return;
+        };
+        let text = std::fs::read_to_string(path).expect("a memory file");
+        let t = std::time::Instant::now();
+        let m: super::Memory = serde_json::from_str(&text).expect("a memory");
+        let load = t.elapsed();
+        let t = std::time::Instant::now();
+        let saved = serde_json::to_string(&m).expect("saves");
+        let save = t.elapsed();
+        println!(
+            "{} schemas: load {load:?}, save {save:?} ({} bytes)",
+            m.schemas().len(),
+            saved.len()
+        );
+        assert!(!saved.is_empty());
     }
 }

@@ -34,11 +34,68 @@ impl fmt::Display for ChainId {
 
 /// One property value in a condition: a constant, or a variable of a generalised schema
 /// (`$x`, or `$x+1` for a value that moves with `$x`).
-#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+///
+/// Saved as the bare value, or as `{"var": "x", "offset": 1}`.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 #[serde(untagged)]
 pub enum Term {
     Val(Value),
     Var { var: String, offset: i64 },
+}
+
+/// Reads a [`Term`] by the token's type, without `untagged`'s buffering and trial errors
+/// (see `body::ValueVisitor`); accepts exactly what `untagged` accepted.
+struct TermVisitor;
+
+impl<'de> serde::de::Visitor<'de> for TermVisitor {
+    type Value = Term;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a value or a variable {\"var\": NAME, \"offset\": N}")
+    }
+    fn visit_bool<E: serde::de::Error>(self, b: bool) -> Result<Term, E> {
+        crate::body::ValueVisitor.visit_bool(b).map(Term::Val)
+    }
+    fn visit_i64<E: serde::de::Error>(self, i: i64) -> Result<Term, E> {
+        crate::body::ValueVisitor.visit_i64(i).map(Term::Val)
+    }
+    fn visit_u64<E: serde::de::Error>(self, u: u64) -> Result<Term, E> {
+        crate::body::ValueVisitor.visit_u64(u).map(Term::Val)
+    }
+    fn visit_f64<E: serde::de::Error>(self, f: f64) -> Result<Term, E> {
+        crate::body::ValueVisitor.visit_f64(f).map(Term::Val)
+    }
+    fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Term, E> {
+        crate::body::ValueVisitor.visit_str(s).map(Term::Val)
+    }
+    fn visit_string<E: serde::de::Error>(self, s: String) -> Result<Term, E> {
+        crate::body::ValueVisitor.visit_string(s).map(Term::Val)
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Term, A::Error> {
+        use serde::de::Error;
+        let (mut var, mut offset) = (None, None);
+        while let Some(key) = map.next_key::<String>()? {
+            match key.as_str() {
+                "var" if var.is_none() => var = Some(map.next_value::<String>()?),
+                "offset" if offset.is_none() => offset = Some(map.next_value::<i64>()?),
+                "var" | "offset" => return Err(A::Error::duplicate_field("var or offset")),
+                _ => {
+                    map.next_value::<serde::de::IgnoredAny>()?;
+                }
+            }
+        }
+        match (var, offset) {
+            (Some(var), Some(offset)) => Ok(Term::Var { var, offset }),
+            (None, _) => Err(A::Error::missing_field("var")),
+            (_, None) => Err(A::Error::missing_field("offset")),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Term {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Term, D::Error> {
+        d.deserialize_any(TermVisitor)
+    }
 }
 
 impl fmt::Display for Term {
