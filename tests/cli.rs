@@ -37,7 +37,8 @@ fn run_writes_a_trace_that_pandas_can_read() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
         .collect();
-    let step = &records[0];
+    assert_eq!(records[0]["type"], "header", "{}", records[0]);
+    let step = &records[1];
     for key in [
         "type",
         "stage",
@@ -133,7 +134,7 @@ fn a_saved_memory_runs_the_second_stage_in_a_second_invocation() {
     assert_eq!(code, 0, "{err}");
     let first: serde_json::Value = std::fs::read_to_string(&trace)
         .ok()
-        .and_then(|t| t.lines().next().map(str::to_string))
+        .and_then(|t| t.lines().nth(1).map(str::to_string))
         .and_then(|l| serde_json::from_str(&l).ok())
         .unwrap_or_default();
     assert_eq!(first["stage"], "exploit");

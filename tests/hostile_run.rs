@@ -178,7 +178,11 @@ fn sigterm_saves_the_memory_and_exits_1_with_a_diagnostic() {
     assert!(err.contains("dps::run::interrupted"), "{err}");
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&memory).unwrap()).unwrap();
-    let steps = std::fs::read_to_string(&trace).unwrap().lines().count() as u64;
+    let steps = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .filter(|l| l.contains(r#""type":"step""#))
+        .count() as u64;
     assert!(steps > 0);
     assert_eq!(
         m["time"].as_u64(),

@@ -78,6 +78,17 @@ pub struct Step {
     pub learned: Vec<String>,
     /// Every candidate, most excited first (`AgentConfig::trace_candidates` bounds the list).
     pub candidates: Vec<Candidate>,
+    /// A chain's members in order and what became of each (empty for a schema).
+    pub members: Vec<Member>,
+}
+
+/// One member of an executed chain: whether it ran, and whether its postconditions matched
+/// (`None` when they were not looked at: a motor program's inner members, or it did not run).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Member {
+    pub id: String,
+    pub ran: bool,
+    pub success: Option<bool>,
 }
 
 /// A Dev-PSchema agent: its configuration, what it knows of its body, and its memory.
@@ -228,11 +239,12 @@ impl Agent {
         let excitation = scored[win].scores.excitation;
         order(&mut scored);
         let candidates = self.candidates(&scored);
+        let mut members = Vec::new();
         let result = match chosen {
             Pick::Schema { id, binding, call } => {
                 self.run_schema(body, id, &binding, call, ws, now)
             }
-            Pick::Chain { id } => self.run_chain(body, id, ws, now),
+            Pick::Chain { id } => self.run_chain(body, id, ws, now, &mut members),
         };
         self.memory.time = now;
         let (kind, id, actions, mode, success, learned) = result?;
@@ -246,6 +258,7 @@ impl Agent {
             success,
             learned: learned.iter().map(|s| s.to_string()).collect(),
             candidates,
+            members,
         })
     }
 
@@ -665,6 +678,7 @@ impl Agent {
         cid: ChainId,
         ws: Vec<Observation>,
         now: u64,
+        outcomes: &mut Vec<Member>,
     ) -> Result<(StepKind, String, Vec<ActionCall>, Mode, bool, Vec<SchemaId>), BodyError> {
         let th = self.config.motor_program;
         let (members, motor) = {
@@ -686,6 +700,11 @@ impl Agent {
         let mut before = ws;
         let mut ok = true;
         let n = members.len();
+        outcomes.extend(members.iter().map(|m| Member {
+            id: m.to_string(),
+            ran: false,
+            success: None,
+        }));
         let outcome: Result<(), BodyError> = (|| {
             for (i, m) in members.iter().enumerate() {
                 let s = self.memory.schema(*m);
@@ -696,12 +715,14 @@ impl Agent {
                 body.act(&call)?;
                 self.memory.record_run(*m, now);
                 actions.push(call.clone());
+                outcomes[i].ran = true;
                 if !motor || i + 1 == n {
                     let after = body.perceive()?;
                     let (success, l) =
                         self.learn(*m, &Binding::default(), &call, &before, &after, now);
                     learned.extend(l);
                     before = after;
+                    outcomes[i].success = Some(success);
                     if !success {
                         ok = false;
                         return Ok(());

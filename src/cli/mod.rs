@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 pub mod check;
 pub mod eval;
+pub mod explain;
 pub mod graph;
 pub mod prepare;
 pub mod run;
@@ -59,6 +60,23 @@ pub enum Command {
     Serve(ServeArgs),
     /// Run worlds over many seeds: how often play reaches each goal, and exploit again.
     Eval(EvalArgs),
+    /// Explain executions of a trace: every candidate's terms, and why the winner won.
+    Explain(ExplainArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ExplainArgs {
+    /// A trace written by `dps run --trace`.
+    pub trace: PathBuf,
+    /// The execution to explain, `N`, or a range `A..B` (both included); default: every one.
+    #[arg(long, value_name = "N|A..B", value_parser = explain::parse_steps)]
+    pub step: Option<explain::StepRange>,
+    /// The memory the run saved (`--memory-out`): each chain's exact Diff.
+    #[arg(long, value_name = "FILE")]
+    pub memory: Option<PathBuf>,
+    /// One JSON object per execution instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -288,6 +306,7 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Graph(a) => graph::run(&a),
         Command::Serve(a) => serve::run(&a),
         Command::Eval(a) => eval::run(&a),
+        Command::Explain(a) => explain::run(&a),
     }
 }
 

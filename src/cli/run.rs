@@ -9,7 +9,7 @@ use super::prepare::{self, Prepared};
 use super::{CmdResult, Failure, RunArgs};
 use crate::agent::Agent;
 use crate::experiment::run::{Environment, RunOptions, run_stages};
-use crate::experiment::trace::{EndReason, Record, StageEnd};
+use crate::experiment::trace::{self, EndReason, Record, StageEnd};
 use crate::output::plot;
 use crate::world::World;
 
@@ -71,7 +71,7 @@ pub fn run(args: &RunArgs) -> CmdResult {
         Some(m) => Agent::with_memory(config, spec, m),
         None => Agent::new(config, spec),
     };
-    play(&scenario.stages, &mut agent, &mut world, args)
+    play(&scenario, &mut agent, &mut world, args)
 }
 
 /// An output naming an input (or another output) is refused before anything is read or written.
@@ -117,21 +117,38 @@ pub fn selected_stages(
         .collect())
 }
 
-/// Run the stages on an environment and write everything the user asked for. Shared by the
-/// simulator and the hardware bodies.
+/// Run the scenario's stages (those `--stage` kept) on an environment and write everything
+/// the user asked for. Shared by the simulator and the hardware bodies.
 pub fn play(
-    stages: &[crate::model::Stage],
+    scenario: &crate::model::Scenario,
     agent: &mut Agent,
     env: &mut dyn Environment,
     args: &RunArgs,
 ) -> CmdResult {
+    let stages = &scenario.stages;
+    let body = match (&args.hardware, args.dry_run) {
+        (Some(name), true) => format!("dry run {name}"),
+        (Some(name), false) => format!("hardware {name}"),
+        (None, _) => "simulator".to_string(),
+    };
+    let header = trace::header(
+        scenario,
+        agent.config(),
+        &body,
+        args.agent.memory_in.as_deref(),
+        agent.memory().time,
+    );
     let mut trace = match &args.trace {
-        Some(path) => Some((
-            path,
-            std::io::BufWriter::new(
+        Some(path) => {
+            let mut w = std::io::BufWriter::new(
                 std::fs::File::create(path).map_err(|e| OutputError::new(path, e))?,
-            ),
-        )),
+            );
+            let line = serde_json::to_string(&Record::Header(header.clone())).unwrap_or_default();
+            writeln!(w, "{line}")
+                .and_then(|_| w.flush())
+                .map_err(|e| OutputError::new(path, e))?;
+            Some((path, w))
+        }
         None => None,
     };
     let stop = Arc::new(AtomicBool::new(false));
@@ -175,7 +192,7 @@ pub fn play(
         }
         match r {
             Record::StageEnd(e) => ends.push(e.clone()),
-            Record::Step(_) => {}
+            Record::Step(_) | Record::Header(_) => {}
         }
         if let Some(c) = chart.as_mut() {
             c.add(r);
@@ -248,6 +265,7 @@ fn human_line(r: &Record) -> String {
                 EndReason::Limit => "its limit was reached",
             }
         ),
+        Record::Header(h) => format!("       {} {} of `{}`", h.format, h.version, h.scenario),
     }
 }
 

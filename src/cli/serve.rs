@@ -93,7 +93,7 @@ pub fn run_on_hardware(
         let body = crate::hardware::dry_run(scenario, name, args.agent.seed, &options)?;
         let mut env = DryRun { body };
         let mut agent = make_agent(env.body.spec().clone());
-        return super::run::play(stages, &mut agent, &mut env, args);
+        return super::run::play(scenario, &mut agent, &mut env, args);
     }
     let body = HardwareBody::connect(scenario, name, &options)?;
     if stages.iter().any(|s| s.until.is_some()) {
@@ -103,7 +103,7 @@ pub fn run_on_hardware(
     }
     let mut env = Robot { body };
     let mut agent = make_agent(env.body.spec().clone());
-    super::run::play(stages, &mut agent, &mut env, args)
+    super::run::play(scenario, &mut agent, &mut env, args)
 }
 
 /// The dry run as an environment: the simulated world does the stage work, and the Bottles

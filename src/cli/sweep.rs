@@ -102,7 +102,7 @@ fn run_point(
         .into_iter()
         .filter_map(|r| match r {
             Record::Step(s) => Some(s),
-            Record::StageEnd(_) => None,
+            Record::StageEnd(_) | Record::Header(_) => None,
         })
         .collect();
     config.weights = w;

@@ -635,6 +635,8 @@ mod tests {
             excitation: 0.0,
             success: true,
             learned: Vec::new(),
+            members: Vec::new(),
+            before: Default::default(),
             world: Default::default(),
             candidates: Vec::new(),
         })

@@ -7,7 +7,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::agent::{Agent, Step};
 use crate::body::{Body, BodyError};
-use crate::experiment::trace::{CandidateRecord, EndReason, Record, StageEnd, StepRecord};
+use crate::experiment::trace::{
+    CandidateRecord, EndReason, MemberRecord, Record, StageEnd, StepRecord,
+};
 use crate::model::{Condition, Stage, StageOp};
 
 /// What a stage needs of the world besides the body: changing it between executions, asking
@@ -28,7 +30,8 @@ pub trait Environment {
 /// Options of one run that are not in the scenario.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
-    /// Keep every candidate's scores in the step records (the trace and plots need them).
+    /// Keep every candidate's scores and the world before each execution in the step records
+    /// (the trace, plots and reports need them).
     pub candidates: bool,
     /// Set by Ctrl-C: the run stops between executions, never in the middle of one.
     pub stop: Option<Arc<AtomicBool>>,
@@ -112,16 +115,22 @@ fn run_stage(
                 step: *executed,
             });
         }
+        let before = if options.candidates {
+            env.state()
+        } else {
+            BTreeMap::new()
+        };
         let step = agent.step(env.body()).map_err(fail(*executed + 1))?;
         *executed += 1;
         steps += 1;
-        let record = step_record(
+        let mut record = step_record(
             &stage.name,
             *executed,
             &step,
             env.state(),
             options.candidates,
         );
+        record.before = before;
         sink(&Record::Step(record));
         for op in &stage.after_each {
             env.apply(op).map_err(fail(*executed))?;
@@ -153,6 +162,16 @@ pub fn step_record(
         excitation: round(step.excitation),
         success: step.success,
         learned: step.learned.clone(),
+        members: step
+            .members
+            .iter()
+            .map(|m| MemberRecord {
+                id: m.id.clone(),
+                ran: m.ran,
+                success: m.success,
+            })
+            .collect(),
+        before: BTreeMap::new(),
         world,
         candidates: if candidates {
             step.candidates

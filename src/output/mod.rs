@@ -4,5 +4,7 @@
 pub mod dot;
 /// Per-world play and exploit rates of `dps eval` (SVG bar chart).
 pub mod eval_plot;
+/// Why each choice: every candidate's terms and the winner's reasons (`dps explain`, reports).
+pub mod explain;
 /// Excitation plots (SVG).
 pub mod plot;

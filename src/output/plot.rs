@@ -496,6 +496,8 @@ mod tests {
             excitation,
             success: true,
             learned: vec![],
+            members: Vec::new(),
+            before: Default::default(),
             world: Default::default(),
             candidates: vec![cand("s1", excitation), cand("s2", 0.25)],
         })
