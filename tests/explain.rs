@@ -151,7 +151,10 @@ fn explain_says_why_in_words() {
     let (_, out, _) = dps(&["explain", t, "--step", "13"]);
     assert!(((-1.1f64 * 5.0 / 13.0).exp() - 0.6550).abs() < 5e-5);
     assert!(out.contains("λ 0.6550 vs 0.6019"), "{out}");
-    assert!(out.contains("s25 last ran at step 5 of 13"), "{out}");
+    assert!(
+        out.contains("(eq. 7 at T_c 13: s25 last ran at 5, 1/1 ok; s26 at 6, 1/1 ok)"),
+        "{out}"
+    );
     // A range explains each step once.
     let (_, out, _) = dps(&["explain", t, "--step", "3..5"]);
     assert_eq!(out.matches("\nstep ").count(), 3, "{out}");

@@ -12,6 +12,7 @@ pub mod eval;
 pub mod explain;
 pub mod graph;
 pub mod prepare;
+pub mod report;
 pub mod run;
 pub mod serve;
 pub mod simulate;
@@ -62,6 +63,20 @@ pub enum Command {
     Eval(EvalArgs),
     /// Explain executions of a trace: every candidate's terms, and why the winner won.
     Explain(ExplainArgs),
+    /// One self-contained HTML page of a trace (or of `dps eval`/`dps sweep` JSON output).
+    Report(ReportArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// A trace (`dps run --trace`), or the JSON lines of `dps eval --json` or `dps sweep --json`.
+    pub input: PathBuf,
+    /// The memory the run saved (`--memory-out`): the learned graph, each chain's exact Diff.
+    #[arg(long, value_name = "FILE")]
+    pub memory: Option<PathBuf>,
+    /// The page to write (default: the input with `.html`).
+    #[arg(long, short, value_name = "FILE")]
+    pub output: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -137,6 +152,9 @@ pub struct RunArgs {
     /// Plot every schema's and chain's excitation at each execution as SVG.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Write a self-contained HTML report of the run (timeline, executions, why, graph).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
     /// Run on the robot of this `hardware` profile instead of the simulator.
     #[arg(long, value_name = "NAME")]
     pub hardware: Option<String>,
@@ -307,6 +325,7 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Serve(a) => serve::run(&a),
         Command::Eval(a) => eval::run(&a),
         Command::Explain(a) => explain::run(&a),
+        Command::Report(a) => report::run(&a),
     }
 }
 

@@ -11,6 +11,7 @@ use crate::agent::Agent;
 use crate::experiment::run::{Environment, RunOptions, run_stages};
 use crate::experiment::trace::{self, EndReason, Record, StageEnd};
 use crate::output::plot;
+use crate::output::report::RunReport;
 use crate::world::World;
 
 /// A file the run writes could not be written.
@@ -82,6 +83,7 @@ fn check_paths(args: &RunArgs) -> Result<(), Failure> {
         ("--trace", args.trace.as_deref()),
         ("--memory-out", args.memory_out.as_deref()),
         ("--plot", args.plot.as_deref()),
+        ("--report", args.report.as_deref()),
     ]
     .into_iter()
     .filter_map(|(f, p)| p.map(|p| (f, p)))
@@ -163,12 +165,18 @@ pub fn play(
     });
     // Candidates' scores are only recorded for what shows them: the trace and the plot.
     let options = RunOptions {
-        candidates: args.trace.is_some() || args.plot.is_some(),
+        candidates: args.trace.is_some() || args.plot.is_some() || args.report.is_some(),
         stop: Some(stop),
     };
     // Records stream to the trace, the screen and these small accumulators; none is kept.
     let mut ends: Vec<StageEnd> = Vec::new();
     let mut chart = args.plot.as_ref().map(|_| plot::RunPlot::default());
+    // The report keeps a compact form of each record (bounded per execution).
+    let mut report = args.report.as_ref().map(|_| {
+        let mut r = RunReport::default();
+        r.add(&Record::Header(header.clone()));
+        r
+    });
     let mut trace_error = None;
     let mut out = std::io::stdout().lock();
     if !args.quiet {
@@ -196,6 +204,9 @@ pub fn play(
         }
         if let Some(c) = chart.as_mut() {
             c.add(r);
+        }
+        if let Some(rep) = report.as_mut() {
+            rep.add(r);
         }
     });
     drop(out);
@@ -229,6 +240,18 @@ pub fn play(
                 }
             }
             Err(e) => failures.push(e.into()),
+        }
+    }
+    if let (Some(path), Some(rep)) = (&args.report, report.as_mut()) {
+        let title = args
+            .file
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        let html = rep.to_html(&title, Some(&agent.graph()));
+        if let Err(Failure::Diagnostics(d)) = super::report::write_page(path, &html) {
+            failures.extend(d);
         }
     }
     println!("{}", summary(agent, &ends));

@@ -269,6 +269,15 @@ fn f4(x: f64) -> String {
     format!("{x:.4}")
 }
 
+/// A difference: four decimals, or two significant digits when it is smaller than that.
+fn gap(x: f64) -> String {
+    if x.abs() < 5e-5 && x != 0.0 {
+        format!("{x:.1e}")
+    } else {
+        f4(x)
+    }
+}
+
 fn why(ctx: &Context<'_>, step: &StepRecord, winner: Option<usize>, h: &History) -> Vec<String> {
     let mut out = Vec::new();
     // Chains that failed recently are not candidates (section 2.2.1).
@@ -334,7 +343,7 @@ fn why(ctx: &Context<'_>, step: &StepRecord, winner: Option<usize>, h: &History)
                 "{} won with {}, {} above {} at {}",
                 name(win),
                 f4(win.excitation),
-                f4(win.excitation - r.excitation),
+                gap(win.excitation - r.excitation),
                 name(r),
                 f4(r.excitation)
             ));
@@ -442,19 +451,23 @@ fn decisive(
             )
         }),
         (l1 - l2, {
-            let last = |c: &CandidateRecord| match h.seen(&c.id) {
+            let last = |c: &CandidateRecord, first: bool| match h.seen(&c.id) {
                 None => format!("{} never ran", c.id),
                 Some(x) => format!(
-                    "{} last ran at step {} of {now}, {}/{} ok",
-                    c.id, x.last, x.successes, x.runs
+                    "{} {} {}, {}/{} ok",
+                    c.id,
+                    if first { "last ran at" } else { "at" },
+                    x.last,
+                    x.successes,
+                    x.runs
                 ),
             };
             format!(
-                "more reliable or longer unused: λ {} vs {} (eq. 7; {}; {})",
+                "more reliable or longer unused: λ {} vs {} (eq. 7 at T_c {now}: {}; {})",
                 f4(win.lambda),
                 f4(r.lambda),
-                last(win),
-                last(r)
+                last(win, true),
+                last(r, false)
             )
         }),
         (
@@ -467,15 +480,17 @@ fn decisive(
         .into_iter()
         .filter(|(d, _)| *d > 1e-9 && *d >= 0.2 * margin)
         .take(2)
-        .map(|(d, s)| format!("{s} (+{})", f4(d)))
+        .map(|(d, s)| format!("{s} (+{})", gap(d)))
         .collect()
 }
 
 fn chain_words(ctx: &Context<'_>, c: &CandidateRecord, h: &History, mode: &str) -> String {
     let len = c.actions.len();
     let diff = ctx.diff(c).map(|(d, exact)| {
-        if exact || d < 2 * len as u32 {
+        if d < 2 * len as u32 {
             format!("Diff {d} of {} changes", 2 * len)
+        } else if exact {
+            format!("Diff {d} of {} changes (capped at 1)", 2 * len)
         } else {
             format!(
                 "Diff at least {} of {} changes (capped at 1)",

@@ -8,3 +8,5 @@ pub mod eval_plot;
 pub mod explain;
 /// Excitation plots (SVG).
 pub mod plot;
+/// Self-contained HTML reports of a run, and summary pages of `dps eval`/`dps sweep`.
+pub mod report;
