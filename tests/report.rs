@@ -243,6 +243,33 @@ fn experiment_2_report_builds_its_table_and_graph_in_chromium() {
         ready(&dom, "data-ms").unwrap_or_default(),
         took.as_millis()
     );
+    // A link opens one execution: the first chain, with its reasons.
+    let (dom, _) = browse(
+        browser,
+        &PathBuf::from(format!("{}#step=12", s(&page))),
+        &["--dump-dom"],
+    );
+    assert_built(&dom);
+    assert!(
+        dom.contains("new chain of 2: Diff 3 of 4 changes"),
+        "step 12 not opened"
+    );
+    // And filters: the chain executions only (counted from the trace: steps 12, 15, 17, 19,
+    // 21, 23, 25 and 29).
+    let chains = std::fs::read_to_string(&trace)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|r| r["type"] == "step" && r["kind"] == "chain")
+        .count();
+    assert_eq!(chains, 8);
+    let (dom, _) = browse(
+        browser,
+        &PathBuf::from(format!("{}#kind=chain", s(&page))),
+        &["--dump-dom"],
+    );
+    assert_built(&dom);
+    assert_eq!(built(&dom).matches("<tr class=\"exec").count(), chains);
     let shot = tmp("exp2.png");
     browse(
         browser,

@@ -39,10 +39,13 @@ fn kind_of(path: &Path) -> Result<Input, Failure> {
     // Only regular files (the same check as for traces).
     drop(super::explain::open(path)?);
     let f = std::fs::File::open(path).map_err(|e| not(e.to_string().to_lowercase()))?;
-    let first = std::io::BufReader::new(f)
-        .split(b'\n')
-        .map_while(Result::ok)
-        .find(|l| !l.iter().all(u8::is_ascii_whitespace));
+    let first = std::io::Read::take(
+        std::io::BufReader::new(f),
+        crate::experiment::trace::MAX_LINE_BYTES,
+    )
+    .split(b'\n')
+    .map_while(Result::ok)
+    .find(|l| !l.iter().all(u8::is_ascii_whitespace));
     let Some(first) = first else {
         return Err(not("it is empty".into()).into());
     };

@@ -466,3 +466,93 @@ fn sweep_point(p: &Value) -> Value {
         "stages": stages.into_iter().map(|(_, v)| v).collect::<Vec<_>>(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::graph::{GraphEdge, GraphNode};
+
+    fn node(id: &str) -> GraphNode {
+        GraphNode {
+            id: id.into(),
+            action: "a".into(),
+            pre: vec![],
+            post: vec![],
+            activations: 1,
+            successes: 1,
+            generalised: false,
+            bootstrap: false,
+        }
+    }
+
+    #[test]
+    fn layers_follow_the_links_and_cycles_start_their_own() {
+        let edge = |a: &str, b: &str| GraphEdge {
+            from: a.into(),
+            to: b.into(),
+        };
+        // s1 → s2 → s3 → s2 (a cycle), s4 alone, s5 ↔ s6 (only a cycle reaches them).
+        let g = SchemaGraph {
+            nodes: ["s1", "s2", "s3", "s4", "s5", "s6"]
+                .iter()
+                .map(|n| node(n))
+                .collect(),
+            edges: vec![
+                edge("s1", "s2"),
+                edge("s2", "s3"),
+                edge("s3", "s2"),
+                edge("s5", "s6"),
+                edge("s6", "s5"),
+            ],
+            chains: vec![],
+        };
+        let p = layout(&g);
+        let at = |id: &str| p.get(id).copied().unwrap_or((-1.0, -1.0));
+        assert_eq!(at("s1"), (0.0, 0.0));
+        assert_eq!(at("s4"), (0.0, ROW));
+        assert_eq!(at("s2"), (COLUMN, 0.0));
+        assert_eq!(at("s3"), (2.0 * COLUMN, 0.0));
+        // s5 is the lowest id left: a root of its own, below s4; s6 one layer on.
+        assert_eq!(at("s5"), (0.0, 2.0 * ROW));
+        assert_eq!(at("s6"), (COLUMN, ROW));
+    }
+
+    #[test]
+    fn long_runs_keep_fewer_candidates_each() {
+        let mut r = RunReport::default();
+        let cand = |i: usize| crate::experiment::trace::CandidateRecord {
+            id: format!("s{i}"),
+            kind: "schema".into(),
+            actions: vec!["grasp".into()],
+            excitation: 1.0 - i as f64 / 100.0,
+            similarity: 0.0,
+            novelty: 0.0,
+            habituation: 0.0,
+            lambda: 0.0,
+        };
+        let steps = 6_000;
+        for n in 1..=steps {
+            r.add(&Record::Step(crate::experiment::trace::StepRecord {
+                stage: "play".into(),
+                step: n,
+                kind: "schema".into(),
+                id: "s0".into(),
+                actions: vec!["grasp".into()],
+                mode: "single".into(),
+                excitation: 1.0,
+                success: true,
+                learned: vec![],
+                members: vec![],
+                before: BTreeMap::new(),
+                world: BTreeMap::new(),
+                candidates: (0..50).map(cand).collect(),
+            }));
+        }
+        let html = r.to_html("t", None);
+        // 100,000 / 6,000 = 16 per execution (not the 40 a short run keeps).
+        assert_eq!(r.keep(), 16);
+        assert!(r.steps.iter().all(|s| s.candidates.len() == 16));
+        assert!(r.steps.iter().all(|s| s.all == 50 && s.winner == Some(0)));
+        assert!(html.contains("\"kept\":16"));
+    }
+}

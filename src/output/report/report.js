@@ -442,8 +442,13 @@
   mark('filter');
   draw();
   mark('draw');
-  // `report.html#step=12` opens execution 12.
-  var asked = /step=(\d+)/.exec(location.hash || '');
+  // `report.html#step=12` opens execution 12; `#filter=grasp&kind=chain&stage=play` filters.
+  var hash = decodeURIComponent((location.hash || '').slice(1));
+  [['filter', filter], ['kind', kindSel], ['stage', stageSel]].forEach(function (p) {
+    var m = new RegExp('(?:^|&)' + p[0] + '=([^&]*)').exec(hash);
+    if (m) { p[1].value = m[1]; applyFilter(); }
+  });
+  var asked = /(?:^|&)step=(\d+)/.exec(hash);
   var open = asked ? steps.findIndex(function (s) { return s[0] === +asked[1]; }) : -1;
   if (open >= 0) select(open, true); else if (steps.length) select(0, false);
   mark('select');
