@@ -161,7 +161,7 @@ impl Context<'_> {
                 0.0
             };
             return Some(Parts::Product {
-                promise,
+                promise: (promise * 1e12).round() / 1e12,
                 lambda: c.lambda,
             });
         }
@@ -170,12 +170,14 @@ impl Context<'_> {
         let habituation = -w.object * w.novelty * c.habituation;
         let lambda = w.schema * c.lambda;
         let rest = c.excitation - (similarity + novelty + habituation + lambda);
+        // Twelve decimals, as the trace's terms (and no `-0`).
+        let r12 = |x: f64| (x * 1e12).round() / 1e12 + 0.0;
         Some(Parts::Sum {
-            similarity,
-            novelty,
-            habituation,
-            lambda,
-            rest: if rest.abs() < 1e-9 { 0.0 } else { rest },
+            similarity: r12(similarity),
+            novelty: r12(novelty),
+            habituation: r12(habituation),
+            lambda: r12(lambda),
+            rest: if rest.abs() < 1e-9 { 0.0 } else { r12(rest) },
         })
     }
 
@@ -462,8 +464,15 @@ fn decisive(
                     x.runs
                 ),
             };
+            // A chain's λ (chain: eq8) is its chain term, not eq. 7.
+            let what = if win.kind == "chain" || r.kind == "chain" {
+                "a schema's λ is eq. 7, a chain's min(Diff/2len, 1) · recency · C_r · weakest S_r"
+                    .to_string()
+            } else {
+                format!("eq. 7 at T_c {now}")
+            };
             format!(
-                "more reliable or longer unused: λ {} vs {} (eq. 7 at T_c {now}: {}; {})",
+                "more reliable or longer unused: λ {} vs {} ({what}: {}; {})",
                 f4(win.lambda),
                 f4(r.lambda),
                 last(win, true),
