@@ -316,6 +316,40 @@ fn a_script_error_is_seen() {
 }
 
 #[test]
+fn markup_in_a_trace_stays_text() {
+    // A hand-edited trace whose names hold markup: the page shows them, runs nothing of them.
+    let trace = tmp("markup.jsonl");
+    let evil = r#"</script><script>document.title='owned'</script><b>x</b>"#;
+    let step = serde_json::json!({
+        "type": "step", "stage": evil, "step": 1, "kind": "schema", "id": "s1",
+        "actions": [evil], "mode": "single", "excitation": 0.5, "success": true,
+        "learned": [], "candidates": [{"id": "s1", "kind": "schema", "actions": [evil],
+        "excitation": 0.5, "similarity": 0.0, "novelty": 1.0, "habituation": 0.0, "lambda": 0.5}]
+    });
+    std::fs::write(&trace, format!("{step}\n")).unwrap_or_else(|e| panic!("{e}"));
+    let page = tmp("markup.html");
+    let (code, _, err) = dps(&["report", s(&trace), "-o", s(&page)]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(&page).unwrap_or_default();
+    assert_eq!(
+        html.matches("</script>").count(),
+        3,
+        "a name closed a script block"
+    );
+    let Some(browser) = chromium() else { return };
+    let (dom, _) = browse(browser, &page, &["--dump-dom"]);
+    assert_built(&dom);
+    assert!(
+        !dom.contains("<title>owned</title>"),
+        "the trace's markup ran"
+    );
+    assert!(
+        built(&dom).contains("&lt;b&gt;x&lt;/b&gt;"),
+        "the name is not shown as text"
+    );
+}
+
+#[test]
 fn a_report_of_10000_executions_is_small_and_loads_quickly() {
     let page = tmp("long.html");
     let (code, _, err) = dps(&["run", "tests/report/long.dps", "-q", "--report", s(&page)]);

@@ -210,6 +210,22 @@
     }
     drag = null;
   });
+  // Hovering says which execution is under the pointer and what won it.
+  var tip = el('div', { id: 'tip' });
+  tip.style.display = 'none';
+  sec.appendChild(tip);
+  canvas.addEventListener('mousemove', function (e) {
+    if (drag) { tip.style.display = 'none'; return; }
+    var rect = canvas.getBoundingClientRect(), i = stepAt(e.clientX - rect.left);
+    if (i < 0 || i >= steps.length) { tip.style.display = 'none'; return; }
+    var s = steps[i];
+    tip.textContent = 'step ' + s[0] + ' (' + S[s[1]] + '): ' + S[s[2]] + ' ' + S[s[3]] + ' at ' + f4(s[5]) +
+      (s[6] ? '' : ', failed') + ' — ' + (s[10] || 0) + ' candidates';
+    tip.style.left = (e.pageX + 12) + 'px';
+    tip.style.top = (e.pageY + 12) + 'px';
+    tip.style.display = '';
+  });
+  canvas.addEventListener('mouseleave', function () { tip.style.display = 'none'; });
   canvas.addEventListener('dblclick', function () { view.a = 0; view.b = Math.max(steps.length - 1, 1); draw(); });
   window.addEventListener('resize', draw);
 
