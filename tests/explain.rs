@@ -230,7 +230,9 @@ fn habituation_sit_out_and_member_outcomes_by_hand() {
         "{out}"
     );
     assert!(
-        out.contains("sit-out after failure: chain c1 (reach 1 1 → grasp) failed at step 3"),
+        out.contains(
+            "sit-out after failure: chain c1 (reach 1 1 → grasp → release) failed at step 3, so it is not a candidate this step"
+        ),
         "{out}"
     );
     let (_, out, _) = dps(&["explain", t, "--step", "3"]);

@@ -49,8 +49,13 @@ impl History {
             count(&m.id, m.success.unwrap_or(s.success), s.step);
         }
         if s.kind == "chain" && !s.success {
-            self.failures
-                .push((s.step, s.id.clone(), s.actions.clone()));
+            // The whole chain's actions (a reflex that stopped sent only some of them).
+            let actions = s
+                .candidates
+                .iter()
+                .find(|c| c.kind == "chain" && c.id == s.id)
+                .map_or_else(|| s.actions.clone(), |c| c.actions.clone());
+            self.failures.push((s.step, s.id.clone(), actions));
             if self.failures.len() > 64 {
                 self.failures.remove(0);
             }
@@ -291,14 +296,13 @@ fn why(ctx: &Context<'_>, step: &StepRecord, winner: Option<usize>, h: &History)
     for (at, id, actions) in h.failures.iter().rev() {
         if *at < step.step && step.step - at <= sit_out {
             out.push(format!(
-                "sit-out after failure: chain {id} ({}) failed at step {at}, so it{} {} not a candidate this step (section 2.2.1, sit_out {sit_out})",
+                "sit-out after failure: chain {id} ({}) failed at step {at}, so {} this step (section 2.2.1, sit_out {sit_out})",
                 actions.join(" → "),
                 if by_actions {
-                    " and every chain with its actions"
+                    "it and every chain with its actions are not candidates"
                 } else {
-                    ""
+                    "it is not a candidate"
                 },
-                if by_actions { "are" } else { "is" },
             ));
         }
     }
