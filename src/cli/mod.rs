@@ -9,11 +9,13 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 pub mod check;
 pub mod eval;
+pub mod explain;
 pub mod fmt;
 pub mod graph;
 pub mod lsp;
 pub mod merge;
 pub mod prepare;
+pub mod report;
 pub mod run;
 pub mod serve;
 pub mod simulate;
@@ -68,6 +70,10 @@ pub enum Command {
     Lsp,
     /// Merge the outputs of `dps sweep --shard` or `dps eval --shard` into one run's output.
     Merge(MergeArgs),
+    /// Explain executions of a trace: every candidate's terms, and why the winner won.
+    Explain(ExplainArgs),
+    /// One self-contained HTML page of a trace (or of `dps eval`/`dps sweep` JSON output).
+    Report(ReportArgs),
 }
 
 #[derive(Debug, Args)]
@@ -79,6 +85,33 @@ pub struct FmtArgs {
     /// Change nothing: list the files that would change, and exit 1 if there are any.
     #[arg(long)]
     pub check: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// A trace (`dps run --trace`), or the JSON lines of `dps eval --json` or `dps sweep --json`.
+    pub input: PathBuf,
+    /// The memory the run saved (`--memory-out`): the learned graph, each chain's exact Diff.
+    #[arg(long, value_name = "FILE")]
+    pub memory: Option<PathBuf>,
+    /// The page to write (default: the input with `.html`).
+    #[arg(long, short, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct ExplainArgs {
+    /// A trace written by `dps run --trace`.
+    pub trace: PathBuf,
+    /// The execution to explain, `N`, or a range `A..B` (both included); default: every one.
+    #[arg(long, value_name = "N|A..B", value_parser = explain::parse_steps)]
+    pub step: Option<explain::StepRange>,
+    /// The memory the run saved (`--memory-out`): each chain's exact Diff.
+    #[arg(long, value_name = "FILE")]
+    pub memory: Option<PathBuf>,
+    /// One JSON object per execution instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -139,6 +172,9 @@ pub struct RunArgs {
     /// Plot every schema's and chain's excitation at each execution as SVG.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Write a self-contained HTML report of the run (timeline, executions, why, graph).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
     /// Run on the robot of this `hardware` profile instead of the simulator.
     #[arg(long, value_name = "NAME")]
     pub hardware: Option<String>,
@@ -329,6 +365,8 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Fmt(a) => fmt::run(&a),
         Command::Lsp => lsp::run(),
         Command::Merge(a) => merge::run(&a),
+        Command::Explain(a) => explain::run(&a),
+        Command::Report(a) => report::run(&a),
     }
 }
 

@@ -9,8 +9,9 @@ use super::prepare::{self, Prepared};
 use super::{CmdResult, Failure, RunArgs};
 use crate::agent::Agent;
 use crate::experiment::run::{Environment, RunOptions, run_stages};
-use crate::experiment::trace::{EndReason, Record, StageEnd};
+use crate::experiment::trace::{self, EndReason, Record, StageEnd};
 use crate::output::plot;
+use crate::output::report::RunReport;
 use crate::world::World;
 
 /// A file the run writes could not be written.
@@ -71,7 +72,7 @@ pub fn run(args: &RunArgs) -> CmdResult {
         Some(m) => Agent::with_memory(config, spec, m),
         None => Agent::new(config, spec),
     };
-    play(&scenario.stages, &mut agent, &mut world, args)
+    play(&scenario, &mut agent, &mut world, args)
 }
 
 /// An output naming an input (or another output) is refused before anything is read or written.
@@ -82,6 +83,7 @@ fn check_paths(args: &RunArgs) -> Result<(), Failure> {
         ("--trace", args.trace.as_deref()),
         ("--memory-out", args.memory_out.as_deref()),
         ("--plot", args.plot.as_deref()),
+        ("--report", args.report.as_deref()),
     ]
     .into_iter()
     .filter_map(|(f, p)| p.map(|p| (f, p)))
@@ -117,21 +119,38 @@ pub fn selected_stages(
         .collect())
 }
 
-/// Run the stages on an environment and write everything the user asked for. Shared by the
-/// simulator and the hardware bodies.
+/// Run the scenario's stages (those `--stage` kept) on an environment and write everything
+/// the user asked for. Shared by the simulator and the hardware bodies.
 pub fn play(
-    stages: &[crate::model::Stage],
+    scenario: &crate::model::Scenario,
     agent: &mut Agent,
     env: &mut dyn Environment,
     args: &RunArgs,
 ) -> CmdResult {
+    let stages = &scenario.stages;
+    let body = match (&args.hardware, args.dry_run) {
+        (Some(name), true) => format!("dry run {name}"),
+        (Some(name), false) => format!("hardware {name}"),
+        (None, _) => "simulator".to_string(),
+    };
+    let header = trace::header(
+        scenario,
+        agent.config(),
+        &body,
+        args.agent.memory_in.as_deref(),
+        agent.memory().time,
+    );
     let mut trace = match &args.trace {
-        Some(path) => Some((
-            path,
-            std::io::BufWriter::new(
+        Some(path) => {
+            let mut w = std::io::BufWriter::new(
                 std::fs::File::create(path).map_err(|e| OutputError::new(path, e))?,
-            ),
-        )),
+            );
+            let line = serde_json::to_string(&Record::Header(header.clone())).unwrap_or_default();
+            writeln!(w, "{line}")
+                .and_then(|_| w.flush())
+                .map_err(|e| OutputError::new(path, e))?;
+            Some((path, w))
+        }
         None => None,
     };
     let stop = Arc::new(AtomicBool::new(false));
@@ -146,12 +165,18 @@ pub fn play(
     });
     // Candidates' scores are only recorded for what shows them: the trace and the plot.
     let options = RunOptions {
-        candidates: args.trace.is_some() || args.plot.is_some(),
+        candidates: args.trace.is_some() || args.plot.is_some() || args.report.is_some(),
         stop: Some(stop),
     };
     // Records stream to the trace, the screen and these small accumulators; none is kept.
     let mut ends: Vec<StageEnd> = Vec::new();
     let mut chart = args.plot.as_ref().map(|_| plot::RunPlot::default());
+    // The report keeps a compact form of each record (bounded per execution).
+    let mut report = args.report.as_ref().map(|_| {
+        let mut r = RunReport::default();
+        r.add(&Record::Header(header.clone()));
+        r
+    });
     let mut trace_error = None;
     let mut out = std::io::stdout().lock();
     if !args.quiet {
@@ -175,10 +200,13 @@ pub fn play(
         }
         match r {
             Record::StageEnd(e) => ends.push(e.clone()),
-            Record::Step(_) => {}
+            Record::Step(_) | Record::Header(_) => {}
         }
         if let Some(c) = chart.as_mut() {
             c.add(r);
+        }
+        if let Some(rep) = report.as_mut() {
+            rep.add(r);
         }
     });
     drop(out);
@@ -212,6 +240,18 @@ pub fn play(
                 }
             }
             Err(e) => failures.push(e.into()),
+        }
+    }
+    if let (Some(path), Some(rep)) = (&args.report, report.as_mut()) {
+        let title = args
+            .file
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        let html = rep.to_html(&title, Some(&agent.graph()));
+        if let Err(Failure::Diagnostics(d)) = super::report::write_page(path, &html) {
+            failures.extend(d);
         }
     }
     println!("{}", summary(agent, &ends));
@@ -248,6 +288,7 @@ fn human_line(r: &Record) -> String {
                 EndReason::Limit => "its limit was reached",
             }
         ),
+        Record::Header(h) => format!("       {} {} of `{}`", h.format, h.version, h.scenario),
     }
 }
 

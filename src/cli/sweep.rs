@@ -155,6 +155,7 @@ fn run_point(
         match r {
             Record::Step(s) => steps.push(s),
             Record::StageEnd(e) => stage_ends.push(e),
+            Record::Header(_) => {}
         }
     }
     config.weights = w;
