@@ -102,8 +102,14 @@ class Run:
 
     def __init__(self, native: "_dps.Run") -> None:
         self._native = native
-        #: Every trace record (steps and stage ends) as a dict, in order.
+        #: Every trace record (the header, steps and stage ends) as a dict, in order.
         self.records: list = _records(native.records_json)
+
+    @property
+    def header(self) -> dict:
+        """The trace's header record: scenario, preset, readings, weights, seed, stages
+        (``docs/trace.md``)."""
+        return next((r for r in self.records if r.get("type") == "header"), {})
 
     @property
     def steps(self) -> list:

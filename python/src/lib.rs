@@ -419,7 +419,16 @@ impl Scenario {
                 candidates,
                 stop: None,
             };
-            let mut records = Vec::new();
+            // The trace's header record first, as `dps run --trace` writes it.
+            let header = dps::experiment::trace::header(
+                &scenario,
+                agent.config(),
+                "simulator",
+                args.memory_in.as_deref(),
+                agent.memory().time,
+            );
+            let mut records =
+                vec![serde_json::to_string(&Record::Header(header)).unwrap_or_default()];
             let mut ends = Vec::new();
             let failure = dps::experiment::run::run_stages(
                 &scenario.stages,

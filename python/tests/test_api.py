@@ -39,6 +39,7 @@ def test_run_steps_are_the_records_dps_run_trace_writes(tmp_path):
     cli("run", EXP2, "--seed", "3", "--quiet", "--trace", trace)
     run = dps.load(EXP2).run(seed=3)
     assert run.records == json_lines(trace.read_text())
+    assert run.header["type"] == "header" and run.header["seed"] == 3
     assert run.steps == [r for r in run.records if r["type"] == "step"]
     assert [e["stage"] for e in run.stage_ends] == ["play", "exploit"]
     assert len(run) == sum(e["steps"] for e in run.stage_ends)
@@ -104,8 +105,12 @@ def test_memory_saves_loads_and_continues_like_memory_in(tmp_path):
         "--trace", trace)
     expected = json_lines(trace.read_text())
     assert s.run(seed=4, stages=["exploit"], memory=path).records == expected
-    assert s.run(seed=4, stages=["exploit"], memory=play.memory).records == expected
-    assert s.run(seed=4, stages=["exploit"], memory=loaded).records == expected
+    # A memory given as an object has no file: the header says so, the records are the same.
+    for memory in (play.memory, loaded):
+        run = s.run(seed=4, stages=["exploit"], memory=memory)
+        assert "memory_in" not in run.header and "memory_in" in expected[0]
+        assert {**run.header, "memory_in": expected[0]["memory_in"]} == expected[0]
+        assert run.records[1:] == expected[1:]
 
 
 def test_a_memory_from_another_world_is_refused_unless_accepted():
