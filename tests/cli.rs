@@ -409,6 +409,7 @@ fn a_step_off_the_grid_is_blocked_and_recorded_not_a_failed_run() {
         .unwrap_or_default()
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_default())
+        .filter(|r: &serde_json::Value| r["type"] != "header")
         .collect();
     assert_eq!(records.len(), 9, "8 executions and the stage end");
     assert_eq!(records[8]["type"], "stage_end");
