@@ -13,6 +13,7 @@ mod generalise;
 pub mod graph;
 mod links;
 pub mod memory;
+pub mod plan;
 #[cfg(test)]
 mod reference;
 pub mod schema;
@@ -45,6 +46,8 @@ pub enum Mode {
     Single,
     Reflex,
     Motor,
+    /// One schema of a plan towards a stage's goal (`plan.rs`), not chosen by excitation.
+    Plan,
 }
 
 /// One scored candidate of a selection step.
@@ -215,6 +218,11 @@ impl Agent {
     /// as an unsuccessful activation), the clock still advances, and the error is returned.
     pub fn step(&mut self, body: &mut dyn Body) -> Result<Step, BodyError> {
         let ws = body.perceive()?;
+        self.step_from(body, ws)
+    }
+
+    /// [`Agent::step`] from a state already perceived.
+    fn step_from(&mut self, body: &mut dyn Body, ws: Vec<Observation>) -> Result<Step, BodyError> {
         let now = self.memory.time + 1;
         self.memory.count_perceived(&ws);
         let mut scored = self.score_all(&ws, now);

@@ -4,6 +4,8 @@
 pub mod axes;
 /// Evaluating an agent on a suite of worlds over many seeds.
 pub mod eval;
+/// A stage goal read in the agent's predicted perceptions.
+pub mod goal;
 /// The memory file: a memory with the fingerprint of what it depends on.
 pub mod memory_file;
 /// Running stages on an environment.

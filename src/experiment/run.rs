@@ -23,6 +23,12 @@ pub trait Environment {
     fn holds(&mut self, condition: &Condition) -> Result<bool, BodyError>;
     /// The true state (entity → property → value); empty when it is not known (a robot).
     fn state(&self) -> BTreeMap<String, BTreeMap<String, serde_json::Value>>;
+    /// A stage goal read in the agent's predicted perceptions, against the world as it is now
+    /// (`None` where the world cannot be read back from a perception: a robot); a goal stage
+    /// then plays until the goal holds.
+    fn goal_reader(&self, _goal: &Condition) -> Option<super::goal::GoalReader> {
+        None
+    }
 }
 
 /// Options of one run that are not in the scenario.
@@ -93,9 +99,16 @@ fn run_stage(
         env.apply(op).map_err(fail(*executed))?;
     }
     let mut steps = 0u32;
+    // A goal stage's plan, kept while the world goes as it predicted.
+    let mut plan = None;
     let reason = loop {
         if let Some(cond) = &stage.until
             && env.holds(cond).map_err(fail(*executed))?
+        {
+            break EndReason::Condition;
+        }
+        if let Some(goal) = &stage.goal
+            && env.holds(goal).map_err(fail(*executed))?
         {
             break EndReason::Condition;
         }
@@ -112,7 +125,14 @@ fn run_stage(
                 step: *executed,
             });
         }
-        let step = agent.step(env.body()).map_err(fail(*executed + 1))?;
+        let step = match stage.goal.as_ref().and_then(|g| env.goal_reader(g)) {
+            Some(reader) => {
+                let goal = |ws: &[crate::body::Observation]| reader.holds_in(ws);
+                agent.step_towards(env.body(), &goal, &mut plan)
+            }
+            None => agent.step(env.body()),
+        }
+        .map_err(fail(*executed + 1))?;
         *executed += 1;
         steps += 1;
         let record = step_record(
@@ -192,5 +212,6 @@ fn mode_name(mode: crate::agent::Mode) -> &'static str {
         crate::agent::Mode::Single => "single",
         crate::agent::Mode::Reflex => "reflex",
         crate::agent::Mode::Motor => "motor",
+        crate::agent::Mode::Plan => "plan",
     }
 }

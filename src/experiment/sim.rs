@@ -23,6 +23,10 @@ impl Environment for World {
     fn state(&self) -> BTreeMap<String, BTreeMap<String, serde_json::Value>> {
         World::state(self)
     }
+
+    fn goal_reader(&self, goal: &Condition) -> Option<super::goal::GoalReader> {
+        Some(super::goal::GoalReader::new(self, goal))
+    }
 }
 
 /// Run a scenario's stages in the simulator with a given agent configuration: what `dps run`,

@@ -62,3 +62,28 @@ pub fn load(path: &Path) -> Result<Scenario, Diagnostics> {
 pub fn load_str(name: &str, source: &str) -> Result<Scenario, Diagnostics> {
     loader::load(loader::Root::Text(name, source))
 }
+
+/// A condition written apart from the scenario (`dps plan --goal "gone(cube)"`), parsed and
+/// checked against the scenario's world; the text joins the scenario's sources as `name`, so
+/// that its diagnostics point into it.
+pub fn condition(
+    scenario: &mut Scenario,
+    name: &str,
+    text: &str,
+) -> Result<Condition, Diagnostics> {
+    let file = scenario.sources.add(name, text);
+    let span = crate::syntax::Span::new(file, 0, text.len());
+    let problems = match crate::syntax::parse_condition(file, text) {
+        Ok(clauses) => match check::check_condition(scenario, &clauses, span) {
+            Ok(c) => return Ok(c),
+            Err(p) => p,
+        },
+        Err(p) => vec![p],
+    };
+    Err(Diagnostics {
+        problems: problems
+            .into_iter()
+            .map(|p| p.resolve(&scenario.sources))
+            .collect(),
+    })
+}

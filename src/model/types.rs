@@ -302,5 +302,8 @@ pub struct Stage {
     pub after_each: Vec<StageOp>,
     pub limit: Option<u32>,
     pub until: Option<Condition>,
+    /// `goal …`: the agent plans over what it learned to make this hold; the stage also ends
+    /// when it holds (docs/model.md, "Goals and plans").
+    pub goal: Option<Condition>,
     pub span: Span,
 }

@@ -327,6 +327,8 @@ pub enum StageItem {
     AtMost((String, Span), Span),
     /// `until` a condition (binders allowed: `until no object o where o.held`).
     Until(Vec<Clause>, Span),
+    /// `goal` a condition: the agent plans to make it hold (it also ends the stage).
+    Goal(Vec<Clause>, Span),
     AfterEach(Vec<StageOpDecl>, Span),
     Op(StageOpDecl),
 }

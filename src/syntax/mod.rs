@@ -12,6 +12,6 @@ mod parse;
 pub mod problem;
 pub mod source;
 
-pub use parse::{MAX_NESTING, parse_expr, parse_file};
+pub use parse::{MAX_NESTING, parse_condition, parse_expr, parse_file};
 pub use problem::{Diagnostics, Problem};
 pub use source::{FileId, SourceFile, Sources, Span};

@@ -156,6 +156,43 @@ pub fn parse_expr(file: FileId, text: &str, offset: usize) -> Result<Expr, Probl
     }
 }
 
+/// Parse a lone condition (`dps plan --goal "gone(cube)"`): the clauses of a `cond`, which
+/// must use the whole text; `file` is the text's own entry in the sources.
+pub fn parse_condition(file: FileId, text: &str) -> Result<Vec<Clause>, Problem> {
+    if let Some(p) = nesting_problem(file, text) {
+        return Err(p);
+    }
+    pest::set_error_detail(true);
+    match DpsParser::parse(Rule::cond, text) {
+        Ok(mut pairs) => {
+            let Some(p) = pairs.next() else {
+                return Err(Problem::at(
+                    "dps::parse::syntax",
+                    "expected a condition",
+                    Span::new(file, 0, text.len()),
+                    "here",
+                ));
+            };
+            let end = p.as_span().end();
+            if end != text.trim_end().len() {
+                return Err(Problem::at(
+                    "dps::parse::syntax",
+                    "unexpected text after the condition",
+                    Span::new(file, end, text.len()),
+                    "not part of the condition",
+                ));
+            }
+            let cx = Cx::new(file);
+            let c = clauses(&cx, p);
+            match cx.problems.into_inner().into_iter().next() {
+                Some(p) => Err(p),
+                None => Ok(c),
+            }
+        }
+        Err(e) => Err(syntax_problem(file, text, e)),
+    }
+}
+
 fn shift_expr(e: &mut Expr, by: usize) {
     e.span.start += by;
     e.span.end += by;
@@ -1308,6 +1345,11 @@ fn stage(cx: &Cx, p: P) -> StageDecl {
             Rule::until => {
                 if let Some(c) = q.into_inner().nth(1) {
                     items.push(StageItem::Until(clauses(cx, c), qs));
+                }
+            }
+            Rule::goal => {
+                if let Some(c) = q.into_inner().nth(1) {
+                    items.push(StageItem::Goal(clauses(cx, c), qs));
                 }
             }
             Rule::after_each => {

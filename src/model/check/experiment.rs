@@ -29,6 +29,7 @@ impl Checker<'_> {
                         after_each: Vec::new(),
                         limit: None,
                         until: None,
+                        goal: None,
                         span: s.name.span,
                     };
                     if std::mem::take(&mut pending_reset) {
@@ -82,6 +83,25 @@ impl Checker<'_> {
                                 let c = self.condition(e, &mut scope, *sp);
                                 st.until = Some(c);
                             }
+                            ast::StageItem::Goal(e, sp) => {
+                                if st.goal.is_some() {
+                                    self.problems.push(
+                                        Problem::at(
+                                            "dps::check::duplicate",
+                                            "the stage has two `goal`s",
+                                            *sp,
+                                            "second `goal`",
+                                        )
+                                        .help(
+                                            "give one `goal`; join conditions with `,` (all hold)",
+                                        ),
+                                    );
+                                    continue;
+                                }
+                                let mut scope = Scope::default();
+                                let c = self.condition(e, &mut scope, *sp);
+                                st.goal = Some(c);
+                            }
                             ast::StageItem::AfterEach(ops, _) => {
                                 for o in ops {
                                     if let Some(op) = self.stage_op(o) {
@@ -97,7 +117,7 @@ impl Checker<'_> {
                         }
                     }
                     if st.limit.is_none() && limit_span.is_none() {
-                        let p = if st.until.is_some() {
+                        let p = if st.until.is_some() || st.goal.is_some() {
                             Problem::at("dps::check::unbounded_stage", format!("stage `{}` may never end", st.name), s.name.span, "no limit").help("add `at most N` so that the stage stops even if its `until` never holds")
                         } else {
                             Problem::at(

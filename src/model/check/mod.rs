@@ -980,3 +980,41 @@ pub fn to_body_value(v: &Val, k: &ParamKind) -> Option<body::Value> {
         _ => None,
     }
 }
+
+/// Check a condition given apart from the scenario (`dps plan --goal`) against the scenario's
+/// world: its entities (those stages add too) and properties.
+pub fn check_condition(
+    scenario: &crate::model::Scenario,
+    clauses: &[ast::Clause],
+    span: Span,
+) -> Result<Condition, Vec<Problem>> {
+    let mut entity_names: BTreeMap<String, (EntityKind, Span)> = scenario
+        .world
+        .entities
+        .iter()
+        .map(|e| (e.name.clone(), (e.kind, e.span)))
+        .collect();
+    for st in &scenario.stages {
+        for op in st.on_start.iter().chain(&st.after_each) {
+            if let StageOp::Add(e) = op {
+                entity_names
+                    .entry(e.name.clone())
+                    .or_insert((e.kind, e.span));
+            }
+        }
+    }
+    let mut c = Checker {
+        problems: Vec::new(),
+        sources: &scenario.sources,
+        width: scenario.world.width,
+        height: scenario.world.height,
+        properties: scenario.world.properties.clone(),
+        entity_names,
+    };
+    let cond = c.condition(clauses, &mut Scope::default(), span);
+    if c.problems.is_empty() {
+        Ok(cond)
+    } else {
+        Err(c.problems)
+    }
+}

@@ -1,0 +1,366 @@
+//! Reaching a goal with what the agent learned (docs/model.md, "Goals and plans").
+//!
+//! The paper's agent plays; its conclusion asks for one that uses what it learned to reach a
+//! goal it is given. [`Agent::plan`] searches the agent's *predictions*: from a perceived
+//! state, every schema applicable there (the most specific one per action call, as in
+//! selection) and every chain whose members apply one after the other lead to the state their
+//! postconditions predict. Nothing is simulated: the world is not asked, so a plan is only as
+//! good as what the agent learned. The search is Dijkstra's over predicted states, with cost
+//!
+//! * a schema: `1 + (1 − S_r)` (one action, plus how often it failed: `S_r` of eq. 7);
+//! * a chain of `n` schemas: `n + (1 − C_r)` (its actions, plus how often it failed as a
+//!   whole), so a reliable chain costs no more than its members and wins a tie with them.
+//!
+//! λ's recency factor is left out of the cost: it rewards what was not done lately, which is
+//! exploration, not reaching. [`Agent::step_towards`] runs a plan one schema at a time through
+//! the `Body`, learns from each execution as a play step does, and replans whenever the world
+//! is not what the plan predicted; with no plan it plays.
+
+use std::cmp::Ordering;
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
+
+use super::schema::{Binding, ChainId, Schema, SchemaId};
+use super::{Agent, Mode, Step, StepKind};
+use crate::body::{ActionCall, Body, BodyError, Observation};
+
+/// The most predicted states one search settles before it gives up: a memory of 10^5 schemas
+/// must not make one plan take minutes.
+pub const MAX_PLAN_STATES: usize = 20_000;
+
+/// One action of a plan: the schema that predicts it, the call, and what it predicts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanStep {
+    pub schema: SchemaId,
+    pub call: ActionCall,
+    /// The chain this step belongs to, when the search took a chain as one move.
+    pub chain: Option<ChainId>,
+    /// The perceived state the schema predicts after the action, sorted.
+    pub expected: Vec<Observation>,
+    binding: Binding,
+}
+
+/// A way from a perceived state to one where the goal holds, as the agent predicts it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The state the plan starts from (sorted); after a step, the state it predicted.
+    pub start: Vec<Observation>,
+    pub steps: Vec<PlanStep>,
+    /// The sum of the moves' costs (module docs).
+    pub cost: f64,
+    /// How many predicted states the search settled.
+    pub explored: usize,
+}
+
+impl Plan {
+    /// The state the plan predicts at its end.
+    pub fn expected(&self) -> &[Observation] {
+        self.steps.last().map_or(&self.start, |s| &s.expected)
+    }
+}
+
+/// Why there is no plan.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NoPlan {
+    /// Every predicted state the agent's schemas reach from here was explored, and the goal
+    /// holds in none. `predicting` are the schemas whose own postconditions satisfy the goal
+    /// (reached from nowhere the search got to); empty when no learned schema predicts it.
+    Unreachable {
+        explored: usize,
+        predicting: Vec<SchemaId>,
+    },
+    /// The search settled [`MAX_PLAN_STATES`] states without reaching the goal.
+    Budget { explored: usize },
+}
+
+/// A node of the search: a predicted state, how it was reached and at what cost.
+struct Node {
+    state: Vec<Observation>,
+    cost: f64,
+    parent: Option<usize>,
+    via: Vec<PlanStep>,
+}
+
+/// Heap order: cheapest first, then the earliest found (deterministic).
+#[derive(PartialEq)]
+struct Open(f64, usize);
+
+impl Eq for Open {}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+/// Two costs closer than this are equal: the first way found is kept.
+const COST_TIE: f64 = 1e-9;
+
+impl Agent {
+    /// The cheapest way (module docs) from the perceived state `ws` to a predicted state in
+    /// which `goal` holds, over the agent's schemas and chains.
+    pub fn plan(
+        &self,
+        ws: &[Observation],
+        goal: &dyn Fn(&[Observation]) -> bool,
+    ) -> Result<Plan, NoPlan> {
+        let start = sorted(ws.to_vec());
+        let mut nodes: Vec<Node> = vec![Node {
+            state: start.clone(),
+            cost: 0.0,
+            parent: None,
+            via: Vec::new(),
+        }];
+        let mut index: BTreeMap<Vec<Observation>, usize> = BTreeMap::new();
+        index.insert(start.clone(), 0);
+        let mut settled = vec![false];
+        let mut open = BinaryHeap::from([Open(0.0, 0)]);
+        let by_first = self.chains_by_first();
+        let mut explored = 0usize;
+        while let Some(Open(cost, n)) = open.pop() {
+            if settled[n] || cost > nodes[n].cost + COST_TIE {
+                continue;
+            }
+            settled[n] = true;
+            explored += 1;
+            if goal(&nodes[n].state) {
+                return Ok(self.path(&nodes, n, start, explored));
+            }
+            if explored >= MAX_PLAN_STATES {
+                return Err(NoPlan::Budget { explored });
+            }
+            for (c, via, next) in self.moves(&nodes[n].state, &by_first) {
+                let total = nodes[n].cost + c;
+                match index.get(&next) {
+                    Some(&m) if total + COST_TIE >= nodes[m].cost => {}
+                    Some(&m) => {
+                        nodes[m].cost = total;
+                        nodes[m].parent = Some(n);
+                        nodes[m].via = via;
+                        open.push(Open(total, m));
+                    }
+                    None => {
+                        let m = nodes.len();
+                        index.insert(next.clone(), m);
+                        nodes.push(Node {
+                            state: next,
+                            cost: total,
+                            parent: Some(n),
+                            via,
+                        });
+                        settled.push(false);
+                        open.push(Open(total, m));
+                    }
+                }
+            }
+        }
+        let predicting = self
+            .memory
+            .schemas()
+            .iter()
+            .filter(|s| !s.pre.is_empty())
+            .filter(|s| {
+                let post: Option<Vec<Observation>> = s
+                    .post
+                    .iter()
+                    .map(|p| p.instantiate(&Binding::default()))
+                    .collect();
+                post.is_some_and(|p| goal(&sorted(p)))
+            })
+            .map(|s| s.id)
+            .collect();
+        Err(NoPlan::Unreachable {
+            explored,
+            predicting,
+        })
+    }
+
+    fn path(&self, nodes: &[Node], end: usize, start: Vec<Observation>, explored: usize) -> Plan {
+        let mut moves: Vec<&Vec<PlanStep>> = Vec::new();
+        let mut at = end;
+        while let Some(p) = nodes[at].parent {
+            moves.push(&nodes[at].via);
+            at = p;
+        }
+        let steps = moves.into_iter().rev().flatten().cloned().collect();
+        Plan {
+            start,
+            steps,
+            cost: nodes[end].cost,
+            explored,
+        }
+    }
+
+    /// Chains by their first member, for the search's chain moves.
+    fn chains_by_first(&self) -> BTreeMap<SchemaId, Vec<ChainId>> {
+        let mut out: BTreeMap<SchemaId, Vec<ChainId>> = BTreeMap::new();
+        for c in self.memory.chains() {
+            if let Some(f) = c.members.first() {
+                out.entry(*f).or_default().push(c.id);
+            }
+        }
+        out
+    }
+
+    /// Every move from a predicted state: its cost, its steps and the state it predicts.
+    fn moves(
+        &self,
+        ws: &[Observation],
+        by_first: &BTreeMap<SchemaId, Vec<ChainId>>,
+    ) -> Vec<(f64, Vec<PlanStep>, Vec<Observation>)> {
+        let mut out = Vec::new();
+        let applicable = self.applicable(ws);
+        // Of the schemas for one action call, the most specific speaks for it (as in
+        // selection, docs/model.md).
+        let mut specificity: BTreeMap<&ActionCall, usize> = BTreeMap::new();
+        for (id, _, call) in &applicable {
+            let n = self.memory.schema(*id).pre.len();
+            let e = specificity.entry(call).or_insert(n);
+            *e = (*e).max(n);
+        }
+        let firsts: BTreeSet<SchemaId> = applicable.iter().map(|(id, _, _)| *id).collect();
+        for first in firsts {
+            for cid in by_first.get(&first).into_iter().flatten() {
+                let c = self.memory.chain(*cid);
+                let mut state = ws.to_vec();
+                let mut steps = Vec::new();
+                for m in &c.members {
+                    let s = self.memory.schema(*m);
+                    let b = Binding::default();
+                    if s.generalised || !self.matcher.satisfied(&s.pre, &state, &b) {
+                        break;
+                    }
+                    let Some(call) = s.action.instantiate(&b).filter(|c| self.callable(c)) else {
+                        break;
+                    };
+                    let Some(next) = self.predict(s, &b, &state) else {
+                        break;
+                    };
+                    state = next.clone();
+                    steps.push(PlanStep {
+                        schema: s.id,
+                        call,
+                        chain: Some(*cid),
+                        expected: next,
+                        binding: b,
+                    });
+                }
+                if steps.len() == c.members.len() && state != ws {
+                    let cost = steps.len() as f64 + (1.0 - c.success_rate());
+                    out.push((cost, steps, state));
+                }
+            }
+        }
+        for (id, binding, call) in &applicable {
+            let s = self.memory.schema(*id);
+            if s.pre.len() < specificity.get(call).copied().unwrap_or(0) {
+                continue;
+            }
+            let Some(next) = self.predict(s, binding, ws) else {
+                continue;
+            };
+            if next == ws {
+                continue;
+            }
+            let cost = 1.0 + (1.0 - s.success_rate());
+            out.push((
+                cost,
+                vec![PlanStep {
+                    schema: s.id,
+                    call: call.clone(),
+                    chain: None,
+                    expected: next.clone(),
+                    binding: binding.clone(),
+                }],
+                next,
+            ));
+        }
+        out
+    }
+
+    /// What the agent expects to perceive after a schema (module docs): a learned schema's
+    /// postconditions are the whole state after its action; a bootstrap schema's are only the
+    /// properties it sets, written over the present state. Sorted.
+    fn predict(&self, s: &Schema, b: &Binding, ws: &[Observation]) -> Option<Vec<Observation>> {
+        let post: Vec<Observation> = s
+            .post
+            .iter()
+            .map(|p| p.instantiate(b))
+            .collect::<Option<_>>()?;
+        if !s.pre.is_empty() {
+            return Some(sorted(post));
+        }
+        let mut state = ws.to_vec();
+        for p in post {
+            let shared = |o: &Observation| {
+                p.props
+                    .iter()
+                    .filter(|(k, v)| o.props.get(*k) == Some(*v))
+                    .count()
+            };
+            let target = state
+                .iter_mut()
+                .filter(|o| o.sensor == p.sensor && o.body == p.body)
+                .max_by_key(|o| shared(o));
+            match target {
+                Some(o) => o.props.extend(p.props),
+                None => state.push(p),
+            }
+        }
+        Some(sorted(state))
+    }
+
+    /// One execution towards a goal: keep following `plan` while the world is what it
+    /// predicted, plan again when it is not (a step failed, or there was no plan), run the
+    /// next schema and learn from it as a play step does. With no way to the goal, play.
+    pub fn step_towards(
+        &mut self,
+        body: &mut dyn Body,
+        goal: &dyn Fn(&[Observation]) -> bool,
+        plan: &mut Option<Plan>,
+    ) -> Result<Step, BodyError> {
+        let ws = body.perceive()?;
+        let now_state = sorted(ws.clone());
+        let on_track = plan
+            .as_ref()
+            .is_some_and(|p| !p.steps.is_empty() && p.start == now_state);
+        if !on_track {
+            *plan = self.plan(&ws, goal).ok();
+        }
+        let Some(p) = plan.as_mut().filter(|p| !p.steps.is_empty()) else {
+            *plan = None;
+            return self.step_from(body, ws);
+        };
+        let next = p.steps.remove(0);
+        p.start = next.expected.clone();
+        let now = self.memory.time + 1;
+        self.memory.count_perceived(&ws);
+        let result = self.run_schema(body, next.schema, &next.binding, next.call, ws, now);
+        self.memory.time = now;
+        let (_, id, actions, _, success, learned) = result?;
+        if !success {
+            *plan = None;
+        }
+        Ok(Step {
+            time: now,
+            kind: StepKind::Schema,
+            id,
+            actions,
+            mode: Mode::Plan,
+            excitation: 0.0,
+            success,
+            learned: learned.iter().map(|s| s.to_string()).collect(),
+            candidates: Vec::new(),
+        })
+    }
+}
+
+fn sorted(mut v: Vec<Observation>) -> Vec<Observation> {
+    v.sort();
+    v
+}
