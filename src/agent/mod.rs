@@ -436,7 +436,7 @@ impl Agent {
     }
 
     /// Whether the body declares this action with these argument types and ranges.
-    fn callable(&self, call: &ActionCall) -> bool {
+    pub(crate) fn callable(&self, call: &ActionCall) -> bool {
         let Some(a) = self.spec.action(&call.name) else {
             return false;
         };

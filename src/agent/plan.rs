@@ -286,7 +286,7 @@ impl Agent {
     /// What the agent expects to perceive after a schema (module docs): a learned schema's
     /// postconditions are the whole state after its action; a bootstrap schema's are only the
     /// properties it sets, written over the present state. Sorted.
-    fn predict(&self, s: &Schema, b: &Binding, ws: &[Observation]) -> Option<Vec<Observation>> {
+    pub fn predict(&self, s: &Schema, b: &Binding, ws: &[Observation]) -> Option<Vec<Observation>> {
         let post: Vec<Observation> = s
             .post
             .iter()

@@ -10,6 +10,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 pub mod check;
 pub mod eval;
 pub mod graph;
+pub mod plan;
 pub mod prepare;
 pub mod run;
 pub mod serve;
@@ -59,6 +60,8 @@ pub enum Command {
     Serve(ServeArgs),
     /// Run worlds over many seeds: how often play reaches each goal, and exploit again.
     Eval(EvalArgs),
+    /// Print the plan the agent would follow to a goal, from what it learned.
+    Plan(PlanArgs),
 }
 
 #[derive(Debug, Args)]
@@ -194,6 +197,9 @@ pub struct EvalArgs {
 pub enum GraphFormat {
     Dot,
     Json,
+    /// The learned schemas as a STRIPS domain (to stdout or `--domain`), the world and
+    /// `--goal` as a problem (`--problem`).
+    Pddl,
 }
 
 #[derive(Debug, Args)]
@@ -204,6 +210,31 @@ pub struct GraphArgs {
     /// Also show bootstrap schemas that were never executed.
     #[arg(long)]
     pub all: bool,
+    /// With `--format pddl`: the goal of the problem, e.g. `--goal "gone(cube)"`.
+    #[arg(long, value_name = "CONDITION")]
+    pub goal: Option<String>,
+    /// With `--format pddl`: write the problem (the world now and the goal) here.
+    #[arg(long, value_name = "FILE")]
+    pub problem: Option<PathBuf>,
+    /// With `--format pddl`: write the domain here instead of to stdout.
+    #[arg(long, value_name = "FILE")]
+    pub domain: Option<PathBuf>,
+    #[command(flatten)]
+    pub agent: AgentArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    pub file: PathBuf,
+    /// The condition to reach, e.g. `--goal "gone(cube)"` (as a stage's `until`).
+    #[arg(long, value_name = "CONDITION")]
+    pub goal: String,
+    /// Carry out these actions in the world first and plan from there (repeatable).
+    #[arg(long = "do", value_name = "ACTION")]
+    pub actions: Vec<String>,
+    /// Print the plan as JSON: `{"actions": [...], "schemas": [...], "expected": {...}}`.
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub agent: AgentArgs,
 }
@@ -288,6 +319,7 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Graph(a) => graph::run(&a),
         Command::Serve(a) => serve::run(&a),
         Command::Eval(a) => eval::run(&a),
+        Command::Plan(a) => plan::run(&a),
     }
 }
 

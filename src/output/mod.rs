@@ -4,5 +4,7 @@
 pub mod dot;
 /// Per-world play and exploit rates of `dps eval` (SVG bar chart).
 pub mod eval_plot;
+/// What the agent learned as a PDDL domain and problem.
+pub mod pddl;
 /// Excitation plots (SVG).
 pub mod plot;
