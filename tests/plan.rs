@@ -246,7 +246,7 @@ fn a_step_that_does_not_go_as_predicted_is_planned_again() {
     let mut world = World::new(&scenario, 1);
     let spec = world.spec().clone();
     let mut agent = Agent::with_memory(learned.config().clone(), spec, learned.memory().clone());
-    let mut plan = None;
+    let mut pursuit = dps::agent::plan::Pursuit::default();
     let mut actions = Vec::new();
     for i in 0..8 {
         let reader = goal_reader(&world, "gone(cube)", &mut scenario);
@@ -257,7 +257,7 @@ fn a_step_that_does_not_go_as_predicted_is_planned_again() {
             .step_towards(
                 &mut world,
                 &|ws: &[Observation]| reader.holds_in(ws),
-                &mut plan,
+                &mut pursuit,
             )
             .unwrap_or_else(|e| panic!("{e}"));
         actions.push(step.actions[0].to_string());
@@ -337,4 +337,38 @@ fn the_plan_search_names_the_schema_that_predicts_an_unreachable_goal() {
         }
         other => panic!("{other:?}"),
     }
+}
+
+#[test]
+fn generalised_schemas_take_the_cube_from_where_it_never_was_on_the_first_try() {
+    // scenarios/goals/transfer.dps: play with the cube at (1, 3), then at (4, 4); the reach and
+    // grasp generalise over the cube's cell. The fetch stage puts it at (0, 3).
+    let scenario = dps::model::load(std::path::Path::new("scenarios/goals/transfer.dps"))
+        .unwrap_or_else(|d| panic!("{d}"));
+    let options = RunOptions::default();
+    let (agent, records) =
+        dps::experiment::sim::simulate(&scenario, scenario.agent.clone(), None, 1, &options)
+            .unwrap_or_else(|e| panic!("{e}"));
+    let fetch: Vec<&dps::experiment::trace::StepRecord> = records
+        .iter()
+        .filter_map(|r| match r {
+            dps::experiment::trace::Record::Step(s) if s.stage == "fetch" => Some(s),
+            _ => None,
+        })
+        .collect();
+    let actions: Vec<&str> = fetch.iter().map(|s| s.actions[0].as_str()).collect();
+    assert_eq!(actions, ["reach 0 3", "grasp", "reach 3 1", "release"]);
+    assert!(fetch.iter().all(|s| s.success && s.mode == "plan"));
+    // The first two are generalised schemas: nothing concrete was ever learned at (0, 3).
+    let generalised = |id: &str| {
+        agent
+            .memory()
+            .schemas()
+            .iter()
+            .find(|s| s.id.to_string() == id)
+            .is_some_and(|s| s.generalised)
+    };
+    assert!(generalised(&fetch[0].id), "{}", fetch[0].id);
+    assert!(generalised(&fetch[1].id), "{}", fetch[1].id);
+    assert!(!generalised(&fetch[2].id));
 }

@@ -7,9 +7,17 @@
 //! postconditions predict. Nothing is simulated: the world is not asked, so a plan is only as
 //! good as what the agent learned. The search is Dijkstra's over predicted states, with cost
 //!
-//! * a schema: `1 + (1 − S_r)` (one action, plus how often it failed: `S_r` of eq. 7);
-//! * a chain of `n` schemas: `n + (1 − C_r)` (its actions, plus how often it failed as a
-//!   whole), so a reliable chain costs no more than its members and wins a tie with them.
+//! * a schema: `1 / S_r`, the actions expected until it does what it predicts (`S_r` of
+//!   eq. 7; a schema that never did is no move);
+//! * a chain of `n` schemas: `n / C_r` (its actions, as often as it is expected to be run), so
+//!   a reliable chain costs no more than its members and wins a tie with them.
+//!
+//! In a goal stage, each move the world refuted (what followed was not what it predicted)
+//! doubles its schema's cost for the rest of the stage (a disturbance is not the schema's
+//! fault, so it is not ruled out), so a schema whose preconditions miss something (learned with
+//! `conditions: focus`) stops being the shortcut the plan keeps trying; after every
+//! [`MAX_REFUTATIONS`] refuted moves the agent plays one execution (and learns)
+//! before it plans again.
 //!
 //! λ's recency factor is left out of the cost: it rewards what was not done lately, which is
 //! exploration, not reaching. [`Agent::step_towards`] runs a plan one schema at a time through
@@ -26,6 +34,10 @@ use crate::body::{ActionCall, Body, BodyError, Observation};
 /// The most predicted states one search settles before it gives up: a memory of 10^5 schemas
 /// must not make one plan take minutes.
 pub const MAX_PLAN_STATES: usize = 20_000;
+
+/// After every this many refuted moves, a goal stage plays one execution before it plans
+/// again: what the plans kept missing is likely something the agent has not learned yet.
+pub const MAX_REFUTATIONS: u32 = 3;
 
 /// One action of a plan: the schema that predicts it, the call, and what it predicts.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,6 +67,26 @@ impl Plan {
     /// The state the plan predicts at its end.
     pub fn expected(&self) -> &[Observation] {
         self.steps.last().map_or(&self.start, |s| &s.expected)
+    }
+}
+
+/// What a goal stage keeps between executions: the plan it follows, and the moves the world
+/// refuted (a schema from a perceived state), which make that schema dearer, so a prediction
+/// the world keeps refuting is not followed forever.
+#[derive(Clone, Debug, Default)]
+pub struct Pursuit {
+    pub plan: Option<Plan>,
+    failed: BTreeSet<(Vec<Observation>, SchemaId)>,
+    /// The last move: the state it was made from, its schema, the state it predicted.
+    last: Option<(Vec<Observation>, SchemaId, Vec<Observation>)>,
+    /// Refuted moves so far.
+    refuted: u32,
+}
+
+impl Pursuit {
+    /// How many moves failed so far.
+    pub fn failures(&self) -> usize {
+        self.failed.len()
     }
 }
 
@@ -109,6 +141,27 @@ impl Agent {
         ws: &[Observation],
         goal: &dyn Fn(&[Observation]) -> bool,
     ) -> Result<Plan, NoPlan> {
+        self.plan_avoiding(ws, goal, &BTreeSet::new())
+    }
+
+    /// [`Agent::plan`] without the moves in `failed` (a schema from a state).
+    fn plan_avoiding(
+        &self,
+        ws: &[Observation],
+        goal: &dyn Fn(&[Observation]) -> bool,
+        failed: &BTreeSet<(Vec<Observation>, SchemaId)>,
+    ) -> Result<Plan, NoPlan> {
+        // A schema refuted k times in this pursuit costs 2^k times more (module docs).
+        let mut refuted: BTreeMap<SchemaId, i32> = BTreeMap::new();
+        for (_, s) in failed {
+            *refuted.entry(*s).or_insert(0) += 1;
+        }
+        let penalty = |steps: &[PlanStep]| -> f64 {
+            steps
+                .iter()
+                .map(|st| 2f64.powi(refuted.get(&st.schema).copied().unwrap_or(0)))
+                .fold(1.0, f64::max)
+        };
         let start = sorted(ws.to_vec());
         let mut nodes: Vec<Node> = vec![Node {
             state: start.clone(),
@@ -135,7 +188,7 @@ impl Agent {
                 return Err(NoPlan::Budget { explored });
             }
             for (c, via, next) in self.moves(&nodes[n].state, &by_first) {
-                let total = nodes[n].cost + c;
+                let total = nodes[n].cost + c * penalty(&via);
                 match index.get(&next) {
                     Some(&m) if total + COST_TIE >= nodes[m].cost => {}
                     Some(&m) => {
@@ -250,8 +303,9 @@ impl Agent {
                         binding: b,
                     });
                 }
-                if steps.len() == c.members.len() && state != ws {
-                    let cost = steps.len() as f64 + (1.0 - c.success_rate());
+                let rate = c.success_rate();
+                if steps.len() == c.members.len() && state != ws && rate > 0.0 {
+                    let cost = steps.len() as f64 / rate;
                     out.push((cost, steps, state));
                 }
             }
@@ -267,7 +321,11 @@ impl Agent {
             if next == ws {
                 continue;
             }
-            let cost = 1.0 + (1.0 - s.success_rate());
+            let rate = s.success_rate();
+            if rate <= 0.0 {
+                continue;
+            }
+            let cost = 1.0 / rate;
             out.push((
                 cost,
                 vec![PlanStep {
@@ -315,37 +373,47 @@ impl Agent {
         Some(sorted(state))
     }
 
-    /// One execution towards a goal: keep following `plan` while the world is what it
-    /// predicted, plan again when it is not (a step failed, or there was no plan), run the
-    /// next schema and learn from it as a play step does. With no way to the goal, play.
+    /// One execution towards a goal: keep following the plan while the world is what it
+    /// predicted, plan again when it is not (the last move failed, and is not planned again
+    /// from where it was made, or there was no plan), run the next schema and learn from it
+    /// as a play step does. With no way to the goal, play.
     pub fn step_towards(
         &mut self,
         body: &mut dyn Body,
         goal: &dyn Fn(&[Observation]) -> bool,
-        plan: &mut Option<Plan>,
+        pursuit: &mut Pursuit,
     ) -> Result<Step, BodyError> {
         let ws = body.perceive()?;
         let now_state = sorted(ws.clone());
-        let on_track = plan
+        if let Some((before, schema, expected)) = pursuit.last.take()
+            && expected != now_state
+        {
+            pursuit.failed.insert((before, schema));
+            pursuit.plan = None;
+            pursuit.refuted += 1;
+            if pursuit.refuted % MAX_REFUTATIONS == 0 {
+                return self.step_from(body, ws);
+            }
+        }
+        let on_track = pursuit
+            .plan
             .as_ref()
             .is_some_and(|p| !p.steps.is_empty() && p.start == now_state);
         if !on_track {
-            *plan = self.plan(&ws, goal).ok();
+            pursuit.plan = self.plan_avoiding(&ws, goal, &pursuit.failed).ok();
         }
-        let Some(p) = plan.as_mut().filter(|p| !p.steps.is_empty()) else {
-            *plan = None;
+        let Some(p) = pursuit.plan.as_mut().filter(|p| !p.steps.is_empty()) else {
+            pursuit.plan = None;
             return self.step_from(body, ws);
         };
         let next = p.steps.remove(0);
         p.start = next.expected.clone();
+        pursuit.last = Some((now_state, next.schema, next.expected.clone()));
         let now = self.memory.time + 1;
         self.memory.count_perceived(&ws);
         let result = self.run_schema(body, next.schema, &next.binding, next.call, ws, now);
         self.memory.time = now;
         let (_, id, actions, _, success, learned) = result?;
-        if !success {
-            *plan = None;
-        }
         Ok(Step {
             time: now,
             kind: StepKind::Schema,

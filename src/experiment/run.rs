@@ -99,8 +99,8 @@ fn run_stage(
         env.apply(op).map_err(fail(*executed))?;
     }
     let mut steps = 0u32;
-    // A goal stage's plan, kept while the world goes as it predicted.
-    let mut plan = None;
+    // A goal stage's plan, kept while the world goes as it predicted, and its failed moves.
+    let mut pursuit = crate::agent::plan::Pursuit::default();
     let reason = loop {
         if let Some(cond) = &stage.until
             && env.holds(cond).map_err(fail(*executed))?
@@ -128,7 +128,7 @@ fn run_stage(
         let step = match stage.goal.as_ref().and_then(|g| env.goal_reader(g)) {
             Some(reader) => {
                 let goal = |ws: &[crate::body::Observation]| reader.holds_in(ws);
-                agent.step_towards(env.body(), &goal, &mut plan)
+                agent.step_towards(env.body(), &goal, &mut pursuit)
             }
             None => agent.step(env.body()),
         }
