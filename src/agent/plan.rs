@@ -391,7 +391,7 @@ impl Agent {
             pursuit.failed.insert((before, schema));
             pursuit.plan = None;
             pursuit.refuted += 1;
-            if pursuit.refuted % MAX_REFUTATIONS == 0 {
+            if pursuit.refuted.is_multiple_of(MAX_REFUTATIONS) {
                 return self.step_from(body, ws);
             }
         }
