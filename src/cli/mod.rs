@@ -14,6 +14,7 @@ pub mod fmt;
 pub mod graph;
 pub mod lsp;
 pub mod merge;
+pub mod plan;
 pub mod prepare;
 pub mod report;
 pub mod run;
@@ -74,6 +75,8 @@ pub enum Command {
     Explain(ExplainArgs),
     /// One self-contained HTML page of a trace (or of `dps eval`/`dps sweep` JSON output).
     Report(ReportArgs),
+    /// Print the plan the agent would follow to a goal, from what it learned.
+    Plan(PlanArgs),
 }
 
 #[derive(Debug, Args)]
@@ -268,6 +271,9 @@ pub struct MergeArgs {
 pub enum GraphFormat {
     Dot,
     Json,
+    /// The learned schemas as a STRIPS domain (to stdout or `--domain`), the world and
+    /// `--goal` as a problem (`--problem`).
+    Pddl,
 }
 
 #[derive(Debug, Args)]
@@ -278,6 +284,31 @@ pub struct GraphArgs {
     /// Also show bootstrap schemas that were never executed.
     #[arg(long)]
     pub all: bool,
+    /// With `--format pddl`: the goal of the problem, e.g. `--goal "gone(cube)"`.
+    #[arg(long, value_name = "CONDITION")]
+    pub goal: Option<String>,
+    /// With `--format pddl`: write the problem (the world now and the goal) here.
+    #[arg(long, value_name = "FILE")]
+    pub problem: Option<PathBuf>,
+    /// With `--format pddl`: write the domain here instead of to stdout.
+    #[arg(long, value_name = "FILE")]
+    pub domain: Option<PathBuf>,
+    #[command(flatten)]
+    pub agent: AgentArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    pub file: PathBuf,
+    /// The condition to reach, e.g. `--goal "gone(cube)"` (as a stage's `until`).
+    #[arg(long, value_name = "CONDITION")]
+    pub goal: String,
+    /// Carry out these actions in the world first and plan from there (repeatable).
+    #[arg(long = "do", value_name = "ACTION")]
+    pub actions: Vec<String>,
+    /// Print the plan as JSON: `{"actions": [...], "schemas": [...], "expected": {...}}`.
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub agent: AgentArgs,
 }
@@ -367,6 +398,7 @@ fn dispatch(cli: Cli) -> CmdResult {
         Command::Merge(a) => merge::run(&a),
         Command::Explain(a) => explain::run(&a),
         Command::Report(a) => report::run(&a),
+        Command::Plan(a) => plan::run(&a),
     }
 }
 

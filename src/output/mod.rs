@@ -6,6 +6,8 @@ pub mod dot;
 pub mod eval_plot;
 /// Why each choice: every candidate's terms and the winner's reasons (`dps explain`, reports).
 pub mod explain;
+/// What the agent learned as a PDDL domain and problem.
+pub mod pddl;
 /// Excitation plots (SVG).
 pub mod plot;
 /// Self-contained HTML reports of a run, and summary pages of `dps eval`/`dps sweep`.
