@@ -425,7 +425,7 @@ impl Scenario {
                 agent.config(),
                 "simulator",
                 args.memory_in.as_deref(),
-                agent.memory().time,
+                agent.memory().time(),
             );
             let mut records =
                 vec![serde_json::to_string(&Record::Header(header)).unwrap_or_default()];
