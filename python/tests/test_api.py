@@ -160,15 +160,16 @@ def test_the_gil_is_released_while_the_agent_plays():
 
 
 SLIP = """use std::grid
+property turns: int 0..1 = 0
 body hand { at: (1, 0) }
-rule slip: on grasp when body b => set b.at = (b.at.x - 1, b.at.y)
+rule slip: on grasp when body b => set b.turns = b.turns + 1
 agent { bootstrap grasp }
 experiment { stage play { at most 5 } }
 """
 
 
 def test_a_run_that_fails_raises_and_keeps_what_was_learned():
-    # The first grasp moves the hand to (0, 0); the second would move it off the grid.
+    # The first grasp counts one turn; the second would count two, outside `turns`'s range.
     s = dps.load_str("slip.dps", SLIP)
     with pytest.raises(dps.DpsError) as info:
         s.run(seed=1)

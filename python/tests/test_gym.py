@@ -145,4 +145,4 @@ def test_an_action_the_world_refuses_ends_the_episode():
     _, reward, terminated, truncated, info = env.step("grasp")
     assert (reward, terminated, truncated) == (0.0, False, True)
     assert "grasp" in info["error"]
-    assert env.state()["hand"]["at"] == [0, 0]
+    assert env.state()["hand"]["at"] == [1, 0]
