@@ -328,11 +328,9 @@ impl Memory {
         self.chains.by_id.get(&id)
     }
 
-    pub(crate) fn chain_mut(&mut self, id: ChainId) -> &mut Chain {
-        self.chains
-            .by_id
-            .get_mut(&id)
-            .expect("a chain id handed out this step is kept")
+    /// A chain to update, if it is still held (ids handed out this step always are).
+    pub(crate) fn chain_mut(&mut self, id: ChainId) -> Option<&mut Chain> {
+        self.chains.by_id.get_mut(&id)
     }
 
     pub fn stat(&self, key: &StatKey) -> Option<&Stat> {
@@ -914,7 +912,9 @@ mod tests {
         let mut m = store_with_limit(10);
         // Step 1: chain 0 is found and run.
         let ran = m.chain_for(&path(0));
-        m.chain_mut(ran).activations = 1;
+        if let Some(c) = m.chain_mut(ran) {
+            c.activations = 1;
+        }
         m.time = 1;
         // Steps 2..=41: one new never-run chain each.
         for step in 2..=41u32 {
@@ -975,32 +975,5 @@ mod tests {
         let back = ChainStore::from_saved(shuffled);
         let ids: Vec<u32> = back.iter().map(|c| c.id.0).collect();
         assert_eq!(ids, (0..kept.len() as u32).collect::<Vec<_>>());
-    }
-}
-
-/// `DPS_MEMORY_TIMING=FILE cargo test --release --lib memory_load_timing -- --ignored
-/// --nocapture`: how long one saved memory takes to load and save (a measurement for
-/// docs/performance.md, not a timed test: it asserts only that the memory round-trips).
-#[cfg(test)]
-mod timing {
-    #[test]
-    #[ignore]
-    fn memory_load_timing() {
-        let Ok(path) = std::env::var("DPS_MEMORY_TIMING") else {
-            return;
-        };
-        let text = std::fs::read_to_string(path).expect("a memory file");
-        let t = std::time::Instant::now();
-        let m: super::Memory = serde_json::from_str(&text).expect("a memory");
-        let load = t.elapsed();
-        let t = std::time::Instant::now();
-        let saved = serde_json::to_string(&m).expect("saves");
-        let save = t.elapsed();
-        println!(
-            "{} schemas: load {load:?}, save {save:?} ({} bytes)",
-            m.schemas().len(),
-            saved.len()
-        );
-        assert!(!saved.is_empty());
     }
 }

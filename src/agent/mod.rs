@@ -690,7 +690,10 @@ impl Agent {
     ) -> Result<(StepKind, String, Vec<ActionCall>, Mode, bool, Vec<SchemaId>), BodyError> {
         let th = self.config.motor_program;
         let (members, motor) = {
-            let c = self.memory.chain_mut(cid);
+            let Some(c) = self.memory.chain_mut(cid) else {
+                return Err(BodyError::new(format!("chain {cid} is no longer held"))
+                    .with_help("this is a bug in dps: please report it with the scenario"));
+            };
             let reliability = if c.activations == 0 {
                 0.0
             } else {
@@ -750,12 +753,16 @@ impl Agent {
                 self.memory.schema_mut(*m).successes += 1;
             }
         }
-        let c = self.memory.chain_mut(cid);
-        if ok {
-            c.successes += 1;
-        } else {
-            c.failed_at = Some(now);
-            c.motor = false;
+        // A chain that has run is never forgotten (it has an activation now).
+        if let Some(c) = self.memory.chain_mut(cid) {
+            if ok {
+                c.successes += 1;
+            } else {
+                c.failed_at = Some(now);
+                c.motor = false;
+            }
+        }
+        if !ok {
             let key = members
                 .iter()
                 .map(|m| self.memory.schema(*m).action.clone())
