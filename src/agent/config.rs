@@ -157,6 +157,10 @@ switch! {
         /// Per object–action pair, the object without its location (as `kind`): carrying a
         /// cube elsewhere does not make it new.
         PairKind = "pair_kind",
+        /// Per object–action pair in a body state: the pair (the whole object) and what the
+        /// body feels before the action (its properties other than location, e.g. its grip),
+        /// so reaching a cube with an empty hand is new after reaching it holding a ball.
+        PairBody = "pair_body",
     }
 }
 
@@ -243,6 +247,36 @@ switch! {
         Entail = "entail",
         /// And `s` brings about a property value `pre(t)` requires (`s` enables `t`).
         Enable = "enable",
+        /// As `entail`, and `s → t` was experienced: `t` (or what was learned when it ran) ran
+        /// right after `s` (or what was learned when `s` ran). Chains are then pieces of what
+        /// the agent did, as in section 2.9 ("once the agent released the object, it
+        /// discovered the Reach, Grasp, and Release chain").
+        Experienced = "experienced",
+    }
+}
+
+switch! {
+    /// Which schemas chains are made of (the paper's future work, section 4: "chains with
+    /// generalized schemas, so that the chains can be utilized with novel objects and in
+    /// different situations").
+    ChainMembers {
+        /// Concrete schemas only: a chain runs where it was learned.
+        Concrete = "concrete",
+        /// Also the generalised form of every chain that succeeded: each member a generalised
+        /// schema covers is replaced by it, and the chain is bound member by member, so a
+        /// chain learned with the cube at one place runs with the cube at another.
+        Generalised = "generalised",
+    }
+}
+
+switch! {
+    /// What a generalised schema's executions count in the statistics of eqs. 2–5.
+    GeneralisedStats {
+        /// Only its own λ (eq. 7): the perceptions it acts on are never habituated by it.
+        Skip = "skip",
+        /// Also the perceptions it was bound to in each execution (what it was aimed at, what
+        /// appeared and vanished), as the concrete schema it stands for would.
+        Bound = "bound",
     }
 }
 
@@ -277,6 +311,10 @@ pub struct Readings {
     pub ties: Ties,
     pub conditions: Conditions,
     pub links: Links,
+    #[serde(default = "default_chain_members")]
+    pub chain_members: ChainMembers,
+    #[serde(default = "default_generalised_stats")]
+    pub generalised_stats: GeneralisedStats,
 }
 
 /// A `--set`/`model { }` problem, in words.
@@ -307,6 +345,8 @@ impl Readings {
         ties: Ties::Age,
         conditions: Conditions::World,
         links: Links::Entail,
+        chain_members: ChainMembers::Concrete,
+        generalised_stats: GeneralisedStats::Skip,
     };
 
     /// The authors' implementation.
@@ -327,6 +367,8 @@ impl Readings {
         ties: Ties::Age,
         conditions: Conditions::World,
         links: Links::Entail,
+        chain_members: ChainMembers::Concrete,
+        generalised_stats: GeneralisedStats::Skip,
     };
 
     /// The default: the paper's equations with the readings chosen on the world suite.
@@ -342,7 +384,7 @@ impl Readings {
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 16] = [
+    pub const NAMES: [&'static str; 18] = [
         "similarity",
         "aim",
         "object_term",
@@ -359,6 +401,8 @@ impl Readings {
         "ties",
         "conditions",
         "links",
+        "chain_members",
+        "generalised_stats",
     ];
 
     /// The values a switch takes (`sit_out` takes a whole number of steps).
@@ -380,6 +424,8 @@ impl Readings {
             "ties" => Ties::NAMES,
             "conditions" => Conditions::NAMES,
             "links" => Links::NAMES,
+            "chain_members" => ChainMembers::NAMES,
+            "generalised_stats" => GeneralisedStats::NAMES,
             _ => return None,
         })
     }
@@ -403,6 +449,8 @@ impl Readings {
             "ties" => self.ties.name().into(),
             "conditions" => self.conditions.name().into(),
             "links" => self.links.name().into(),
+            "chain_members" => self.chain_members.name().into(),
+            "generalised_stats" => self.generalised_stats.name().into(),
             _ => return None,
         })
     }
@@ -475,6 +523,12 @@ impl Readings {
             ),
             "ties" => pick(Ties::from_name(value), &mut self.ties, bad),
             "conditions" => pick(Conditions::from_name(value), &mut self.conditions, bad),
+            "chain_members" => pick(ChainMembers::from_name(value), &mut self.chain_members, bad),
+            "generalised_stats" => pick(
+                GeneralisedStats::from_name(value),
+                &mut self.generalised_stats,
+                bad,
+            ),
             _ => pick(Links::from_name(value), &mut self.links, bad),
         }
     }
@@ -490,6 +544,14 @@ impl Readings {
 
 fn default_chain_store() -> u32 {
     Readings::PAPER.chain_store
+}
+
+fn default_generalised_stats() -> GeneralisedStats {
+    GeneralisedStats::Skip
+}
+
+fn default_chain_members() -> ChainMembers {
+    ChainMembers::Concrete
 }
 
 fn default_chain_budget() -> u32 {

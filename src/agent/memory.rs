@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::{Habituation, Keys, Links, Novelty, Readings};
 use super::excitation::ChainStatics;
-use super::schema::{Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term};
+use super::schema::{Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term};
 use crate::body::{Observation, Value};
 
 /// How an observation is counted for novelty and habituation (eqs. 2–5).
@@ -80,6 +80,15 @@ pub struct Memory {
     /// The readings the statistics and links follow (from the agent block; not saved).
     pub(crate) readings: Readings,
     pub(crate) index: Index,
+    /// `keys: pair_body`: the body's state before the current action (not saved).
+    pub(crate) context: String,
+    /// `links: experienced`: the schemas that ran (or were learned) right after one another.
+    pub(crate) successions: BTreeSet<(SchemaId, SchemaId)>,
+    /// `chain_members: generalised`: the generalised forms of the chains that succeeded.
+    pub(crate) general_chains: super::transfer::GeneralChains,
+    /// `generalised_stats: bound`: each generalised schema's runs and last run per perception
+    /// it was bound to (eq. 4 counts them as a concrete schema's).
+    pub(crate) bound_runs: BTreeMap<(SchemaId, StatKey), (u32, u64)>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -90,6 +99,10 @@ struct MemoryData {
     schemas: Vec<Schema>,
     chains: Vec<Chain>,
     stats: Vec<(StatKey, Stat)>,
+    #[serde(default)]
+    successions: Vec<(SchemaId, SchemaId)>,
+    #[serde(default)]
+    bound_runs: Vec<((SchemaId, StatKey), (u32, u64))>,
 }
 
 impl From<MemoryData> for Memory {
@@ -117,6 +130,18 @@ impl From<MemoryData> for Memory {
             matcher: Matcher::default(),
             readings: Readings::default(),
             index: Index::default(),
+            context: String::new(),
+            successions: d
+                .successions
+                .into_iter()
+                .filter(|(a, b)| (a.0 as usize) < n && (b.0 as usize) < n)
+                .collect(),
+            general_chains: Default::default(),
+            bound_runs: d
+                .bound_runs
+                .into_iter()
+                .filter(|((s, _), _)| (s.0 as usize) < n)
+                .collect(),
         };
         m.reindex(Matcher::default());
         m
@@ -148,6 +173,18 @@ impl Serialize for Memory {
         st.serialize_field("schemas", &self.schemas)?;
         st.serialize_field("chains", &Chains(&self.chains))?;
         st.serialize_field("stats", &Stats(&self.stats))?;
+        if !self.successions.is_empty() {
+            st.serialize_field("successions", &self.successions)?;
+        }
+        if !self.bound_runs.is_empty() {
+            struct Runs<'a>(&'a BTreeMap<(SchemaId, StatKey), (u32, u64)>);
+            impl Serialize for Runs<'_> {
+                fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+                    ser.collect_seq(self.0.iter())
+                }
+            }
+            st.serialize_field("bound_runs", &Runs(&self.bound_runs))?;
+        }
         st.end()
     }
 }
@@ -273,6 +310,10 @@ impl Memory {
             matcher: Matcher::default(),
             readings: Readings::default(),
             index: Index::default(),
+            context: String::new(),
+            successions: BTreeSet::new(),
+            general_chains: Default::default(),
+            bound_runs: BTreeMap::new(),
         }
     }
 
@@ -508,7 +549,39 @@ impl Memory {
     /// The `links` reading's extra condition on an edge `s → t` (entailment is checked by the
     /// caller).
     fn linkable(&self, s: &Schema, t: &Schema) -> bool {
-        self.readings.links == Links::Entail || super::links::enables(&self.matcher, s, t)
+        match self.readings.links {
+            Links::Entail => true,
+            Links::Enable => super::links::enables(&self.matcher, s, t),
+            Links::Experienced => self.successions.contains(&(s.id, t.id)),
+        }
+    }
+
+    /// `links: experienced`: `b` ran (or was learned) right after `a`; link them if `a`'s
+    /// postconditions entail `b`'s preconditions and `b` changes something from there.
+    pub(crate) fn add_succession(&mut self, a: SchemaId, b: SchemaId) {
+        if self.readings.links != Links::Experienced || a == b || !self.successions.insert((a, b)) {
+            return;
+        }
+        let (s, t) = (&self.schemas[a.0 as usize], &self.schemas[b.0 as usize]);
+        if s.generalised || t.generalised || t.pre.is_empty() {
+            return;
+        }
+        let post: Vec<Observation> = s
+            .post
+            .iter()
+            .filter_map(|p| p.instantiate(&Default::default()))
+            .collect();
+        let none = Binding::default();
+        if self.matcher.satisfied(&t.pre, &post, &none)
+            && !self.matcher.satisfied(&t.post, &post, &none)
+        {
+            let w = ChainStatics::of(&[s, t]);
+            self.index.graph.add_edge(
+                NodeIndex::new(a.0 as usize),
+                NodeIndex::new(b.0 as usize),
+                w,
+            );
+        }
     }
 
     /// Schemas that may be satisfied by `ws` (a superset of the applicable ones, sorted by
@@ -642,8 +715,8 @@ impl Memory {
                 let k = self.whole_key(o);
                 vec![(k.clone(), k)]
             }
-            Keys::Pair | Keys::PairKind => {
-                let object = if self.readings.keys == Keys::Pair {
+            Keys::Pair | Keys::PairKind | Keys::PairBody => {
+                let object = if self.readings.keys != Keys::PairKind {
                     self.whole_key(o)
                 } else {
                     self.pair_object_key(o)
@@ -653,9 +726,14 @@ impl Memory {
                 else {
                     return Vec::new();
                 };
+                let action = if self.readings.keys == Keys::PairBody {
+                    format!("{action} {}", self.context)
+                } else {
+                    action.to_string()
+                };
                 vec![(
                     StatKey::Pair {
-                        action: action.to_string(),
+                        action,
                         sensor,
                         props,
                     },
@@ -671,7 +749,7 @@ impl Memory {
             Keys::Feature => Self::feature_keys(o).collect(),
             Keys::Kind => vec![self.object_key(o)],
             Keys::PairKind => vec![self.pair_object_key(o)],
-            Keys::Object | Keys::Pair => vec![self.whole_key(o)],
+            Keys::Object | Keys::Pair | Keys::PairBody => vec![self.whole_key(o)],
         }
     }
 
@@ -724,6 +802,29 @@ impl Memory {
         }
     }
 
+    /// Set the body state the next statistics are keyed by (`keys: pair_body`): the body's
+    /// properties other than location.
+    pub(crate) fn set_context(&mut self, ws: &[Observation]) {
+        if self.readings.keys != Keys::PairBody {
+            return;
+        }
+        let mut c = String::new();
+        for o in ws.iter().filter(|o| o.body) {
+            for (k, v) in o
+                .props
+                .iter()
+                .filter(|(k, _)| !self.location_props.contains(*k))
+            {
+                c.push_str(&format!(
+                    "{}.{k}={} ",
+                    o.sensor,
+                    self.matcher.quantise(&o.sensor, k, v)
+                ));
+            }
+        }
+        self.context = c;
+    }
+
     /// Count a perceived world state (`C(O_e)`, eq. 3), once per time step.
     pub(crate) fn count_perceived(&mut self, ws: &[Observation]) {
         let mut keys = BTreeSet::new();
@@ -773,6 +874,41 @@ impl Memory {
     /// Record that a schema ran at step `t`, keeping the habituation statistics of the
     /// perceptions it contains up to date without rescanning schemas: `eq4` over the schema's
     /// focus, `recent3` (the last three executions) over its postconditions.
+    /// `generalised_stats: bound`: a generalised schema ran at step `t` bound to these
+    /// perceptions; habituate them as the concrete schema it stands for would have been (its
+    /// runs and last run are counted per perception).
+    pub(crate) fn record_bound_run(&mut self, id: SchemaId, objects: &[Observation], t: u64) {
+        let action = self.schemas[id.0 as usize].action.name.clone();
+        let mut keys = BTreeSet::new();
+        for o in objects.iter().filter(|o| !o.body) {
+            keys.extend(self.stat_keys(o, &action).into_iter().map(|(n, _)| n));
+        }
+        let eq4 = self.readings.habituation == Habituation::Eq4;
+        for k in keys {
+            let run = self.bound_runs.entry((id, k.clone())).or_default();
+            if run.1 == t {
+                continue;
+            }
+            run.0 += 1;
+            let (acts, old_last) = (run.0, run.1);
+            run.1 = t;
+            let st = self.stats.entry(k).or_default();
+            if eq4 {
+                if acts == 2 {
+                    st.hab_n += 1;
+                    st.hab_sum += t;
+                } else if acts > 2 {
+                    st.hab_sum = st.hab_sum + t - old_last;
+                }
+            } else if st.recent.last() != Some(&t) {
+                st.recent.push(t);
+                if st.recent.len() > 3 {
+                    st.recent.remove(0);
+                }
+            }
+        }
+    }
+
     pub(crate) fn record_run(&mut self, id: SchemaId, t: u64) {
         let old_last = self.schemas[id.0 as usize].last_run;
         self.schemas[id.0 as usize].record_run(t);
@@ -975,5 +1111,137 @@ mod tests {
         let back = ChainStore::from_saved(shuffled);
         let ids: Vec<u32> = back.iter().map(|c| c.id.0).collect();
         assert_eq!(ids, (0..kept.len() as u32).collect::<Vec<_>>());
+    }
+
+    fn cube(x: i64) -> Observation {
+        Observation {
+            sensor: "visual".into(),
+            body: false,
+            props: [
+                ("colour".to_string(), Value::Sym("red".into())),
+                ("x".to_string(), Value::Int(x)),
+            ]
+            .into_iter()
+            .collect(),
+        }
+    }
+
+    fn hand(grip: f64) -> Observation {
+        Observation {
+            sensor: "hand".into(),
+            body: true,
+            props: [
+                ("grip".to_string(), Value::Float(grip)),
+                ("x".to_string(), Value::Int(0)),
+            ]
+            .into_iter()
+            .collect(),
+        }
+    }
+
+    fn generalised_grasp() -> Schema {
+        Schema {
+            id: SchemaId(0),
+            action: super::super::schema::ActionTemplate {
+                name: "grasp".into(),
+                args: vec![],
+            },
+            pre: vec![],
+            post: vec![],
+            activations: 0,
+            successes: 0,
+            last_run: 0,
+            generalised: true,
+            bootstrap: false,
+            sources: vec![],
+            focus: vec![],
+            effects: vec![],
+        }
+    }
+
+    #[test]
+    fn a_bound_generalised_schema_habituates_per_perception_as_eq_4_counts() {
+        let mut m = Memory::default();
+        m.readings.keys = Keys::Pair;
+        m.readings.habituation = Habituation::Eq4;
+        let id = m.add(generalised_grasp());
+        let key = m.stat_keys(&cube(1), "grasp")[0].0.clone();
+        // Eq. 4 counts a schema once it has run twice, with the time of its last run.
+        m.record_bound_run(id, &[cube(1)], 3);
+        let st = m.stat(&key).cloned().unwrap_or_default();
+        assert_eq!((st.hab_n, st.hab_sum), (0, 0));
+        m.record_bound_run(id, &[cube(1)], 5);
+        let st = m.stat(&key).cloned().unwrap_or_default();
+        assert_eq!((st.hab_n, st.hab_sum), (1, 5));
+        // Bound elsewhere, it is a first run for that perception; here the last run moves.
+        m.record_bound_run(id, &[cube(2)], 6);
+        m.record_bound_run(id, &[cube(1)], 9);
+        let st = m.stat(&key).cloned().unwrap_or_default();
+        assert_eq!((st.hab_n, st.hab_sum), (1, 9));
+        let other = m.stat_keys(&cube(2), "grasp")[0].0.clone();
+        let st = m.stat(&other).cloned().unwrap_or_default();
+        assert_eq!((st.hab_n, st.hab_sum), (0, 0));
+        // Twice in one step counts once.
+        m.record_bound_run(id, &[cube(1)], 9);
+        assert_eq!(m.bound_runs[&(id, key)], (3, 9));
+    }
+
+    #[test]
+    fn pair_body_keys_tell_the_body_states_apart() {
+        let mut m = Memory::default();
+        m.readings.keys = Keys::PairBody;
+        m.location_props = ["x".to_string()].into_iter().collect();
+        m.set_context(&[hand(0.0), cube(1)]);
+        let open = m.stat_keys(&cube(1), "reach");
+        m.set_context(&[hand(1.0), cube(1)]);
+        let holding = m.stat_keys(&cube(1), "reach");
+        assert_ne!(open[0].0, holding[0].0, "the grip is part of the pair");
+        // The denominator is the object alone (C(O_e) is counted per perception).
+        assert_eq!(open[0].1, holding[0].1);
+        // The hand's own location is not part of it.
+        let mut moved = hand(0.0);
+        moved.props.insert("x".into(), Value::Int(4));
+        m.set_context(&[moved, cube(1)]);
+        assert_eq!(m.stat_keys(&cube(1), "reach")[0].0, open[0].0);
+    }
+
+    #[test]
+    fn experienced_links_are_only_successions_that_entail() {
+        let mut m = Memory::default();
+        m.readings.links = Links::Experienced;
+        let schema = |action: &str, pre: Vec<Observation>, post: Vec<Observation>| Schema {
+            action: super::super::schema::ActionTemplate {
+                name: action.into(),
+                args: vec![],
+            },
+            pre: pre.iter().map(Pattern::of).collect(),
+            post: post.iter().map(Pattern::of).collect(),
+            generalised: false,
+            ..generalised_grasp()
+        };
+        // reach: the hand ends open at the cube; grasp needs that and closes the hand.
+        let reach = m.add(schema("reach", vec![cube(1)], vec![cube(1), hand(0.0)]));
+        let grasp = m.add(schema(
+            "grasp",
+            vec![cube(1), hand(0.0)],
+            vec![cube(1), hand(1.0)],
+        ));
+        // `entail` would link them now; `experienced` waits until one followed the other.
+        assert!(m.successors(reach).is_empty());
+        m.add_succession(grasp, reach);
+        assert_eq!(m.successors(grasp), vec![reach]);
+        assert!(
+            m.successors(reach).is_empty(),
+            "the other way was not experienced"
+        );
+        // A succession whose first outcome does not entail the next preconditions: no edge.
+        let push = m.add(schema("push", vec![cube(2)], vec![cube(3)]));
+        m.add_succession(reach, push);
+        assert!(m.successors(reach).is_empty());
+        m.add_succession(reach, grasp);
+        assert_eq!(m.successors(reach), vec![grasp]);
+        // Recorded once.
+        m.add_succession(reach, grasp);
+        assert_eq!(m.successors(reach), vec![grasp]);
     }
 }

@@ -17,6 +17,7 @@ pub mod plan;
 #[cfg(test)]
 mod reference;
 pub mod schema;
+mod transfer;
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -24,7 +25,7 @@ use serde::Serialize;
 
 use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
 pub use config::AgentConfig;
-use config::{Aim, ChainScore, Conditions, Failure, Ties};
+use config::{Aim, ChainScore, Conditions, Failure, GeneralisedStats, Links, Ties};
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
@@ -104,6 +105,9 @@ pub struct Agent {
     /// `failure: actions`: when each action sequence last failed as a chain (rebuilt from the
     /// chains on load; the chains' own `failed_at` is the record).
     failed_actions: BTreeMap<Vec<ActionTemplate>, u64>,
+    /// `links: experienced`: the schema that describes what the last executed action did (the
+    /// one learned from it, or the one that ran and succeeded); not saved.
+    last_described: Option<SchemaId>,
 }
 
 /// A selectable thing in one step.
@@ -116,6 +120,9 @@ enum Pick {
     },
     Chain {
         id: ChainId,
+        /// A generalised form's bindings, one per member (`transfer.rs`); `None` for a chain of
+        /// concrete schemas.
+        bound: Option<Vec<Binding>>,
     },
 }
 
@@ -184,6 +191,7 @@ impl Agent {
             matcher,
             memory,
             failed_actions,
+            last_described: None,
         };
         if agent.memory.schemas.is_empty() {
             for b in agent.config.bootstrap.clone() {
@@ -236,6 +244,7 @@ impl Agent {
     fn step_from(&mut self, body: &mut dyn Body, ws: Vec<Observation>) -> Result<Step, BodyError> {
         let now = self.memory.time + 1;
         self.memory.count_perceived(&ws);
+        self.memory.set_context(&ws);
         let mut scored = self.score_all(&ws, now);
         let random =
             (self.config.readings.ties == Ties::Random).then(|| tie_seed(self.config.seed, now));
@@ -252,7 +261,7 @@ impl Agent {
             Pick::Schema { id, binding, call } => {
                 self.run_schema(body, id, &binding, call, ws, now)
             }
-            Pick::Chain { id } => self.run_chain(body, id, ws, now, &mut members),
+            Pick::Chain { id, bound } => self.run_chain(body, id, bound, ws, now, &mut members),
         };
         self.memory.time = now;
         let (kind, id, actions, mode, success, learned) = result?;
@@ -276,6 +285,7 @@ impl Agent {
         let applicable = self.applicable(ws);
         // Chains first (this registers new ones in memory), then score everything.
         let chain_ids = self.find_chains(&applicable, now);
+        let general = self.bound_general_chains(ws);
         let ctx = Ctx {
             readings: self.config.readings,
             weights: self.config.weights,
@@ -347,38 +357,100 @@ impl Agent {
                 continue;
             }
             let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
-            let object = if eq8 {
-                let mut sum = (0.0, 0.0, 0.0, 0.0);
-                let mut best: Option<excitation::ObjectPart> = None;
-                let mut n = 0.0;
-                for (i, m) in members.iter().enumerate() {
-                    let part = *parts
-                        .entry((m.id, i == 0))
-                        .or_insert_with(|| self.member_part(&ctx, m, i == 0, &scene));
-                    if let Some(p) = part {
-                        sum = (sum.0 + p.0, sum.1 + p.1, sum.2 + p.2, sum.3 + p.3);
-                        n += 1.0;
-                        if best.is_none_or(|b| p.0 > b.0) {
-                            best = Some(p);
-                        }
-                    }
-                }
-                if best_member {
-                    best
-                } else {
-                    (n > 0.0).then(|| (sum.0 / n, sum.1 / n, sum.2 / n, sum.3 / n))
-                }
-            } else {
-                None
-            };
-            let scores = excitation::score_chain(&ctx, c, &members, statics, object);
+            let object = eq8.then(|| {
+                combine_parts(
+                    members.iter().enumerate().map(|(i, m)| {
+                        *parts
+                            .entry((m.id, i == 0))
+                            .or_insert_with(|| self.member_part(&ctx, m, i == 0, &scene))
+                    }),
+                    best_member,
+                )
+            });
+            let scores = excitation::score_chain(&ctx, c, &members, statics, object.flatten());
             out.push(Scored {
-                pick: Pick::Chain { id: cid },
+                pick: Pick::Chain {
+                    id: cid,
+                    bound: None,
+                },
                 scores,
                 len: members.len(),
             });
         }
+        self.score_general_chains(&ctx, ws, &scene, general, &mut out);
         out
+    }
+
+    /// `chain_members: generalised`: score the generalised forms bound to `ws`, as chains of
+    /// the schemas they stand for here. A form bound exactly as a concrete candidate chain is
+    /// left out (that chain speaks for it), as is one whose target state already holds.
+    fn score_general_chains(
+        &self,
+        ctx: &Ctx<'_>,
+        ws: &[Observation],
+        scene: &Scene<'_>,
+        general: Vec<transfer::BoundChain>,
+        out: &mut Vec<Scored>,
+    ) {
+        if general.is_empty() {
+            return;
+        }
+        let calls = |members: &[&Schema]| -> Vec<Option<ActionCall>> {
+            members
+                .iter()
+                .map(|m| m.action.instantiate(&Binding::default()))
+                .collect()
+        };
+        let concrete: BTreeSet<Vec<Option<ActionCall>>> = out
+            .iter()
+            .filter_map(|s| match &s.pick {
+                Pick::Chain { id, bound: None } => Some(*id),
+                _ => None,
+            })
+            .map(|id| {
+                let c = self.memory.chain(id);
+                let members: Vec<&Schema> =
+                    c.members.iter().map(|m| self.memory.schema(*m)).collect();
+                calls(&members)
+            })
+            .collect();
+        let eq8 = matches!(
+            self.config.readings.chain,
+            ChainScore::Eq8 | ChainScore::Eq8Max
+        );
+        let best_member = self.config.readings.chain == ChainScore::Eq8Max;
+        for g in general {
+            let Some(c) = self.memory.get_chain(g.id) else {
+                continue;
+            };
+            let members: Vec<&Schema> = g.members.iter().collect();
+            if concrete.contains(&calls(&members)) {
+                continue;
+            }
+            let Some(last) = members.last() else { continue };
+            if self.matcher.satisfied(&last.post, ws, &Binding::default()) {
+                continue;
+            }
+            let statics = excitation::ChainStatics::of(&members);
+            let object = eq8.then(|| {
+                combine_parts(
+                    members
+                        .iter()
+                        .enumerate()
+                        .map(|(i, m)| self.member_part(ctx, m, i == 0, scene)),
+                    best_member,
+                )
+            });
+            let scores = excitation::score_chain(ctx, c, &members, statics, object.flatten());
+            out.push(Scored {
+                pick: Pick::Chain {
+                    id: g.id,
+                    bound: Some(g.bindings),
+                },
+                scores,
+                len: members.len(),
+            });
+        }
     }
 
     /// A chain member's object part (eq. 8 for chains): the first member is scored by what its
@@ -628,14 +700,22 @@ impl Agent {
                     Pick::Schema { id, call, .. } => {
                         (id.to_string(), StepKind::Schema, vec![call.to_string()])
                     }
-                    Pick::Chain { id } => (
+                    Pick::Chain { id, bound } => (
                         id.to_string(),
                         StepKind::Chain,
                         self.memory
                             .chain(*id)
                             .members
                             .iter()
-                            .map(|m| self.memory.schema(*m).action.to_string())
+                            .enumerate()
+                            .map(|(i, m)| {
+                                let a = &self.memory.schema(*m).action;
+                                bound
+                                    .as_ref()
+                                    .and_then(|b| b.get(i))
+                                    .and_then(|b| a.instantiate(b))
+                                    .map_or_else(|| a.to_string(), |c| c.to_string())
+                            })
                             .collect(),
                     ),
                 };
@@ -667,6 +747,7 @@ impl Agent {
         self.memory.record_run(id, now);
         let after = body.perceive()?;
         let (success, learned) = self.learn(id, binding, &call, &before, &after, now);
+        self.note_succession(id, success, &learned);
         Ok((
             StepKind::Schema,
             id.to_string(),
@@ -680,10 +761,12 @@ impl Agent {
     /// Alg. 3 for a chain: a chain reflex checks the world after every schema and stops at the
     /// first mismatch; a motor program checks only the final postconditions.
     #[allow(clippy::type_complexity)]
+    #[allow(clippy::too_many_arguments)]
     fn run_chain(
         &mut self,
         body: &mut dyn Body,
         cid: ChainId,
+        bound: Option<Vec<Binding>>,
         ws: Vec<Observation>,
         now: u64,
         outcomes: &mut Vec<Member>,
@@ -719,18 +802,23 @@ impl Agent {
         let outcome: Result<(), BodyError> = (|| {
             for (i, m) in members.iter().enumerate() {
                 let s = self.memory.schema(*m);
-                let Some(call) = s.action.instantiate(&Binding::default()) else {
+                let binding = bound
+                    .as_ref()
+                    .and_then(|b| b.get(i).cloned())
+                    .unwrap_or_default();
+                let Some(call) = s.action.instantiate(&binding) else {
                     ok = false;
                     return Ok(());
                 };
                 body.act(&call)?;
+                self.memory.set_context(&before);
                 self.memory.record_run(*m, now);
                 actions.push(call.clone());
                 outcomes[i].ran = true;
                 if !motor || i + 1 == n {
                     let after = body.perceive()?;
-                    let (success, l) =
-                        self.learn(*m, &Binding::default(), &call, &before, &after, now);
+                    let (success, l) = self.learn(*m, &binding, &call, &before, &after, now);
+                    self.note_succession(*m, success, &l);
                     learned.extend(l);
                     before = after;
                     outcomes[i].success = Some(success);
@@ -754,6 +842,9 @@ impl Agent {
             }
         }
         // A chain that has run is never forgotten (it has an activation now).
+        if ok {
+            self.chain_succeeded(cid);
+        }
         if let Some(c) = self.memory.chain_mut(cid) {
             if ok {
                 c.successes += 1;
@@ -771,6 +862,24 @@ impl Agent {
         }
         outcome?;
         Ok((StepKind::Chain, cid.to_string(), actions, mode, ok, learned))
+    }
+
+    /// `links: experienced`: record that what this execution did followed what the last one
+    /// did. What it did is the schema learned from it, else the schema itself if it
+    /// succeeded; an execution that failed and taught nothing breaks the succession.
+    fn note_succession(&mut self, ran: SchemaId, success: bool, learned: &[SchemaId]) {
+        if self.config.readings.links != Links::Experienced {
+            return;
+        }
+        let described = learned
+            .iter()
+            .copied()
+            .find(|l| !self.memory.schema(*l).generalised)
+            .or(success.then_some(ran));
+        if let (Some(a), Some(b)) = (self.last_described, described) {
+            self.memory.add_succession(a, b);
+        }
+        self.last_described = described;
     }
 
     /// Count the outcome of one executed schema and, when the world did something it did not
@@ -805,12 +914,12 @@ impl Agent {
                 .any(|p| self.matcher.matches(p, o, &mut binding.clone()))
         });
         let changed = !appeared.is_empty() || !vanished.is_empty();
+        let generalised = s.generalised;
         if success {
             self.memory.schema_mut(id).successes += 1;
         }
-        let mut learned = Vec::new();
-        if changed && (!success || unpredicted) {
-            let (targets, _) = self.targets(call, before);
+        let focus_of = |agent: &Agent| -> Vec<Pattern> {
+            let (targets, _) = agent.targets(call, before);
             let mut focus: Vec<Pattern> = Vec::new();
             for o in targets
                 .into_iter()
@@ -823,6 +932,21 @@ impl Agent {
                     focus.push(p);
                 }
             }
+            focus
+        };
+        // `generalised_stats: bound`: a generalised schema counts, for the perceptions it was
+        // bound to here, as the concrete schema it stands for (its stored focus is not theirs).
+        if generalised && self.config.readings.generalised_stats == GeneralisedStats::Bound {
+            let here: Vec<Observation> = focus_of(self)
+                .iter()
+                .filter_map(|p| p.instantiate(&Binding::default()))
+                .collect();
+            featured.extend(here.iter().filter(|o| after.contains(o)).cloned());
+            self.memory.record_bound_run(id, &here, now);
+        }
+        let mut learned = Vec::new();
+        if changed && (!success || unpredicted) {
+            let focus = focus_of(self);
             let new = Schema {
                 id: SchemaId(0),
                 action: ActionTemplate::of(call),
@@ -951,6 +1075,29 @@ fn tie_seed(seed: u64, now: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// Eq. 8 for a chain: its object part from its members' (`chain: eq8`, the mean of those about
+/// some object; `eq8_max`, the most exciting one). `None` if no member is about an object.
+fn combine_parts(
+    parts: impl Iterator<Item = Option<excitation::ObjectPart>>,
+    best_member: bool,
+) -> Option<excitation::ObjectPart> {
+    let mut sum = (0.0, 0.0, 0.0, 0.0);
+    let mut best: Option<excitation::ObjectPart> = None;
+    let mut n = 0.0;
+    for p in parts.flatten() {
+        sum = (sum.0 + p.0, sum.1 + p.1, sum.2 + p.2, sum.3 + p.3);
+        n += 1.0;
+        if best.is_none_or(|b| p.0 > b.0) {
+            best = Some(p);
+        }
+    }
+    if best_member {
+        best
+    } else {
+        (n > 0.0).then(|| (sum.0 / n, sum.1 / n, sum.2 / n, sum.3 / n))
+    }
+}
+
 /// The winner (Alg. 1 lines 20 and 42): the most excited schema or chain; a chain wins an
 /// equal excitation, a longer chain wins among equal chains, then the older (lower id).
 fn winner(scored: &[Scored], random: Option<u64>) -> Option<usize> {
@@ -1035,7 +1182,7 @@ fn order(scored: &mut [Scored]) {
 fn pick_key(p: &Pick) -> (u32, Option<&Binding>) {
     match p {
         Pick::Schema { id, binding, .. } => (id.0, Some(binding)),
-        Pick::Chain { id } => (id.0, None),
+        Pick::Chain { id, .. } => (id.0, None),
     }
 }
 

@@ -26,7 +26,7 @@ impl Agent {
         let w = winner(&scored, None)?;
         let c = match &scored[w].pick {
             Pick::Schema { id, call, .. } => Choice::Schema(*id, call.clone()),
-            Pick::Chain { id } => Choice::Chain(self.memory.chain(*id).members.clone()),
+            Pick::Chain { id, .. } => Choice::Chain(self.memory.chain(*id).members.clone()),
         };
         Some((c, scored[w].scores.excitation))
     }
