@@ -380,6 +380,8 @@ impl Readings {
         conditions: Conditions::Focus,
         links: Links::Enable,
         chain_budget: 2_000,
+        chain_members: ChainMembers::Generalised,
+        generalised_stats: GeneralisedStats::Bound,
         ..Readings::PAPER
     };
 
