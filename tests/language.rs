@@ -507,7 +507,7 @@ fn dps_check_exit_codes_and_json() {
     // A folder is its .dps files.
     let (code, out, err) = dps(&["check", "scenarios"]);
     assert_eq!(code, 0, "{err}");
-    assert_eq!(out.lines().count(), 7, "{out}");
+    assert_eq!(out.lines().count(), 9, "{out}");
     let (code, _, err) = dps(&[
         "--error-format",
         "json",

@@ -3,43 +3,17 @@
 //! learned with the cube at (1, 3), then at (4, 4), the drop-into-the-hole chain runs with
 //! the cube at (0, 3), where it has never been.
 
-use std::process::Command;
-
 use serde_json::Value;
 
 const WORLD: &str = "scenarios/generalised-chain.dps";
 
+#[path = "support/traced.rs"]
+mod traced;
+
 fn run(seed: &str, extra: &[&str], name: &str) -> (Vec<Value>, Value) {
-    let dir = std::env::temp_dir().join(format!("dps-transfer-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
-    let trace = dir.join(format!("{name}.jsonl"));
-    let memory = dir.join(format!("{name}.memory.json"));
     let mut args = vec!["run", WORLD, "--seed", seed, "-q"];
     args.extend(extra);
-    let (t, m) = (trace.to_string_lossy(), memory.to_string_lossy());
-    args.extend(["--trace", t.as_ref(), "--memory-out", m.as_ref()]);
-    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
-        .args(&args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&trace).unwrap_or_else(|e| panic!("{e}"));
-    let steps = text
-        .lines()
-        .map(|l| serde_json::from_str::<Value>(l).unwrap_or_else(|e| panic!("{e}: {l}")))
-        .filter(|r| r["type"] == "step")
-        .collect();
-    let mem = std::fs::read_to_string(&memory).unwrap_or_else(|e| panic!("{e}"));
-    (
-        steps,
-        serde_json::from_str(&mem).unwrap_or_else(|e| panic!("{e}")),
-    )
+    traced::traced_run(&args, &format!("transfer-{name}"))
 }
 
 fn stage<'a>(steps: &'a [Value], name: &str) -> Vec<&'a Value> {
@@ -150,7 +124,16 @@ fn a_generalised_grasp_habituates_the_cube_it_grasps() {
     // Skipped, the generalised grasp and release never habituate the cube at (0, 3): the
     // agent grasps and drops it until the stage's limit. Bound, they fade as a concrete
     // schema's would, and the agent goes on to the hole.
-    let (skip, _) = run("2", &["--set", "generalised_stats=skip"], "skip");
+    let (skip, _) = run(
+        "2",
+        &[
+            "--set",
+            "generalised_stats=skip",
+            "--set",
+            "chain_members=concrete",
+        ],
+        "skip",
+    );
     let (bound, _) = run("2", &["--set", "generalised_stats=bound"], "bound");
     let skip = stage(&skip, "elsewhere");
     let bound = stage(&bound, "elsewhere");

@@ -280,6 +280,17 @@ switch! {
     }
 }
 
+switch! {
+    /// How deep chains nest (the paper's future work, section 4: "chains of chains").
+    ChainDepth {
+        /// Chains of schemas (Alg. 2).
+        One = "1",
+        /// Also chains whose steps may be motor programs, longer than a chain of schemas may
+        /// be (docs/model.md, "Chains of chains").
+        Two = "2",
+    }
+}
+
 /// Every reading of the paper the agent makes where the paper is silent, ambiguous or
 /// inconsistent, as one switch each (`docs/model.md`). The excitation and learning code consult
 /// this struct only; the presets are named sets of it.
@@ -315,6 +326,8 @@ pub struct Readings {
     pub chain_members: ChainMembers,
     #[serde(default = "default_generalised_stats")]
     pub generalised_stats: GeneralisedStats,
+    #[serde(default = "default_chain_depth")]
+    pub chain_depth: ChainDepth,
 }
 
 /// A `--set`/`model { }` problem, in words.
@@ -347,6 +360,7 @@ impl Readings {
         links: Links::Entail,
         chain_members: ChainMembers::Concrete,
         generalised_stats: GeneralisedStats::Skip,
+        chain_depth: ChainDepth::One,
     };
 
     /// The authors' implementation.
@@ -369,6 +383,7 @@ impl Readings {
         links: Links::Entail,
         chain_members: ChainMembers::Concrete,
         generalised_stats: GeneralisedStats::Skip,
+        chain_depth: ChainDepth::One,
     };
 
     /// The default: the paper's equations with the readings chosen on the world suite.
@@ -386,7 +401,7 @@ impl Readings {
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 18] = [
+    pub const NAMES: [&'static str; 19] = [
         "similarity",
         "aim",
         "object_term",
@@ -405,6 +420,7 @@ impl Readings {
         "links",
         "chain_members",
         "generalised_stats",
+        "chain_depth",
     ];
 
     /// The values a switch takes (`sit_out` takes a whole number of steps).
@@ -428,6 +444,7 @@ impl Readings {
             "links" => Links::NAMES,
             "chain_members" => ChainMembers::NAMES,
             "generalised_stats" => GeneralisedStats::NAMES,
+            "chain_depth" => ChainDepth::NAMES,
             _ => return None,
         })
     }
@@ -453,6 +470,7 @@ impl Readings {
             "links" => self.links.name().into(),
             "chain_members" => self.chain_members.name().into(),
             "generalised_stats" => self.generalised_stats.name().into(),
+            "chain_depth" => self.chain_depth.name().into(),
             _ => return None,
         })
     }
@@ -531,6 +549,7 @@ impl Readings {
                 &mut self.generalised_stats,
                 bad,
             ),
+            "chain_depth" => pick(ChainDepth::from_name(value), &mut self.chain_depth, bad),
             _ => pick(Links::from_name(value), &mut self.links, bad),
         }
     }
@@ -546,6 +565,10 @@ impl Readings {
 
 fn default_chain_store() -> u32 {
     Readings::PAPER.chain_store
+}
+
+fn default_chain_depth() -> ChainDepth {
+    ChainDepth::One
 }
 
 fn default_generalised_stats() -> GeneralisedStats {

@@ -89,6 +89,8 @@ pub struct Memory {
     /// `generalised_stats: bound`: each generalised schema's runs and last run per perception
     /// it was bound to (eq. 4 counts them as a concrete schema's).
     pub(crate) bound_runs: BTreeMap<(SchemaId, StatKey), (u32, u64)>,
+    /// `chain_depth: 2`: the motor programs by first member, and the chains of chains.
+    pub(crate) programs: super::hierarchy::Programs,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -103,6 +105,8 @@ struct MemoryData {
     successions: Vec<(SchemaId, SchemaId)>,
     #[serde(default)]
     bound_runs: Vec<((SchemaId, StatKey), (u32, u64))>,
+    #[serde(default)]
+    programs: Vec<(ChainId, Vec<(u32, u32)>)>,
 }
 
 impl From<MemoryData> for Memory {
@@ -120,6 +124,18 @@ impl From<MemoryData> for Memory {
             .filter(|c| c.members.iter().all(|m| (m.0 as usize) < n))
             .collect();
         let chains = ChainStore::from_saved(chains);
+        let programs = super::hierarchy::Programs::from_spans(
+            d.programs
+                .into_iter()
+                .filter(|(c, spans)| {
+                    chains.by_id.get(c).is_some_and(|c| {
+                        spans
+                            .iter()
+                            .all(|&(s, l)| l > 1 && (s + l) as usize <= c.members.len())
+                    })
+                })
+                .collect(),
+        );
         let mut m = Memory {
             schemas,
             chains,
@@ -142,6 +158,7 @@ impl From<MemoryData> for Memory {
                 .into_iter()
                 .filter(|((s, _), _)| (s.0 as usize) < n)
                 .collect(),
+            programs,
         };
         m.reindex(Matcher::default());
         m
@@ -184,6 +201,15 @@ impl Serialize for Memory {
                 }
             }
             st.serialize_field("bound_runs", &Runs(&self.bound_runs))?;
+        }
+        let programs: Vec<(&ChainId, &Vec<(u32, u32)>)> = self
+            .programs
+            .spans
+            .iter()
+            .filter(|(c, _)| self.chains.by_id.contains_key(c))
+            .collect();
+        if !programs.is_empty() {
+            st.serialize_field("programs", &programs)?;
         }
         st.end()
     }
@@ -314,6 +340,7 @@ impl Memory {
             successions: BTreeSet::new(),
             general_chains: Default::default(),
             bound_runs: BTreeMap::new(),
+            programs: Default::default(),
         }
     }
 

@@ -11,6 +11,7 @@ pub mod config;
 pub mod excitation;
 mod generalise;
 pub mod graph;
+mod hierarchy;
 mod links;
 pub mod memory;
 pub mod plan;
@@ -284,7 +285,8 @@ impl Agent {
         let mut out = Vec::new();
         let applicable = self.applicable(ws);
         // Chains first (this registers new ones in memory), then score everything.
-        let chain_ids = self.find_chains(&applicable, now);
+        let mut chain_ids = self.find_chains(&applicable, now);
+        chain_ids.extend(self.find_chains_of_chains(&applicable, now));
         let general = self.bound_general_chains(ws);
         let ctx = Ctx {
             readings: self.config.readings,
@@ -815,7 +817,9 @@ impl Agent {
                 self.memory.record_run(*m, now);
                 actions.push(call.clone());
                 outcomes[i].ran = true;
-                if !motor || i + 1 == n {
+                // Inside a motor program's range of a chain of chains, only its last schema is
+                // checked (`hierarchy.rs`).
+                if (!motor && !self.memory.programs.inner(cid, i)) || i + 1 == n {
                     let after = body.perceive()?;
                     let (success, l) = self.learn(*m, &binding, &call, &before, &after, now);
                     self.note_succession(*m, success, &l);
@@ -835,10 +839,13 @@ impl Agent {
         if outcome.is_err() {
             ok = false;
         }
-        if ok && motor {
-            // The final state confirms the whole program: the unchecked members count too.
-            for m in &members[..n.saturating_sub(1)] {
-                self.memory.schema_mut(*m).successes += 1;
+        if ok {
+            // The final state confirms the whole program (or a program's range): the members
+            // that ran unchecked count as successes too.
+            for (m, o) in members.iter().zip(outcomes.iter()) {
+                if o.ran && o.success.is_none() {
+                    self.memory.schema_mut(*m).successes += 1;
+                }
             }
         }
         // A chain that has run is never forgotten (it has an activation now).
@@ -853,6 +860,8 @@ impl Agent {
                 c.motor = false;
             }
         }
+        let motor_now = self.memory.get_chain(cid).is_some_and(|c| c.motor);
+        self.memory.note_program(cid, motor_now);
         if !ok {
             let key = members
                 .iter()
