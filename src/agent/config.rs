@@ -551,6 +551,9 @@ pub struct AgentConfig {
     /// How many candidates each [`crate::agent::Step`] lists, most excited first (`None`: all).
     #[serde(default)]
     pub trace_candidates: Option<usize>,
+    /// Weights that change with experience (`adapt { }`; empty: fixed, as in the paper).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub adapt: Vec<super::adapt::AdaptRule>,
 }
 
 impl AgentConfig {
@@ -573,6 +576,7 @@ impl Default for AgentConfig {
             motor_program: MotorProgramThreshold::default(),
             tolerance: 0.0,
             trace_candidates: None,
+            adapt: Vec::new(),
         }
     }
 }

@@ -80,6 +80,9 @@ pub struct Memory {
     /// The readings the statistics and links follow (from the agent block; not saved).
     pub(crate) readings: Readings,
     pub(crate) index: Index,
+    /// The weights `adapt` rules moved them to, so a resumed run continues (`adapt.rs`);
+    /// saved only when there are rules.
+    pub(crate) weights: Option<super::config::Weights>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -90,6 +93,8 @@ struct MemoryData {
     schemas: Vec<Schema>,
     chains: Vec<Chain>,
     stats: Vec<(StatKey, Stat)>,
+    #[serde(default)]
+    weights: Option<super::config::Weights>,
 }
 
 impl From<MemoryData> for Memory {
@@ -117,6 +122,7 @@ impl From<MemoryData> for Memory {
             matcher: Matcher::default(),
             readings: Readings::default(),
             index: Index::default(),
+            weights: d.weights,
         };
         m.reindex(Matcher::default());
         m
@@ -148,6 +154,9 @@ impl Serialize for Memory {
         st.serialize_field("schemas", &self.schemas)?;
         st.serialize_field("chains", &Chains(&self.chains))?;
         st.serialize_field("stats", &Stats(&self.stats))?;
+        if let Some(w) = &self.weights {
+            st.serialize_field("weights", w)?;
+        }
         st.end()
     }
 }
@@ -273,6 +282,7 @@ impl Memory {
             matcher: Matcher::default(),
             readings: Readings::default(),
             index: Index::default(),
+            weights: None,
         }
     }
 

@@ -7,6 +7,7 @@
 //! or chain (Alg. 1–2), execute it (Alg. 3), learn from what happened. `docs/model.md` lists
 //! every reading of the paper this module makes.
 
+pub mod adapt;
 pub mod config;
 pub mod excitation;
 mod generalise;
@@ -83,6 +84,8 @@ pub struct Step {
     pub candidates: Vec<Candidate>,
     /// A chain's members in order and what became of each (empty for a schema).
     pub members: Vec<Member>,
+    /// The weights in force when it was chosen; only with `adapt` rules (`adapt.rs`).
+    pub weights: Option<config::Weights>,
 }
 
 /// One member of an executed chain: whether it ran, and whether its postconditions matched
@@ -178,6 +181,10 @@ impl Agent {
                 *e = (*e).max(t);
             }
         }
+        let mut config = config;
+        if let Some(saved) = memory.weights.filter(|_| !config.adapt.is_empty()) {
+            adapt::resume(&config.adapt, &mut config.weights, &saved);
+        }
         let mut agent = Agent {
             config,
             spec,
@@ -256,6 +263,7 @@ impl Agent {
         };
         self.memory.time = now;
         let (kind, id, actions, mode, success, learned) = result?;
+        let weights = self.adapt_weights(success);
         Ok(Step {
             time: now,
             kind,
@@ -267,7 +275,20 @@ impl Agent {
             learned: learned.iter().map(|s| s.to_string()).collect(),
             candidates,
             members,
+            weights,
         })
+    }
+
+    /// After learning: the `adapt` rules move the weights once (`adapt.rs`); the weights the
+    /// step was chosen with, if there are rules.
+    fn adapt_weights(&mut self, success: bool) -> Option<config::Weights> {
+        if self.config.adapt.is_empty() {
+            return None;
+        }
+        let before = self.config.weights;
+        adapt::after_execution(&self.config.adapt, &mut self.config.weights, success);
+        self.memory.weights = Some(self.config.weights);
+        Some(before)
     }
 
     /// Score every applicable schema and every chain starting from one (Alg. 1 and 2).

@@ -414,6 +414,7 @@ impl Agent {
         let result = self.run_schema(body, next.schema, &next.binding, next.call, ws, now);
         self.memory.time = now;
         let (_, id, actions, _, success, learned) = result?;
+        let weights = self.adapt_weights(success);
         Ok(Step {
             time: now,
             kind: StepKind::Schema,
@@ -425,6 +426,7 @@ impl Agent {
             learned: learned.iter().map(|s| s.to_string()).collect(),
             candidates: Vec::new(),
             members: Vec::new(),
+            weights,
         })
     }
 }

@@ -47,7 +47,7 @@ pub fn configure(scenario: &Scenario, args: &AgentArgs) -> Result<AgentConfig, F
         config.set_excitation(excitation_model(name)?);
     }
     for spec in &args.set {
-        crate::experiment::axes::apply_set(&mut config.readings, spec)
+        crate::experiment::axes::apply_set(&mut config, spec)
             .map_err(|e| Failure::Usage(format!("--set: {e}")))?;
     }
     config.seed = args.seed;

@@ -297,7 +297,9 @@ fn table(scenario: &Scenario, axes: &[Axis], results: &[PointResult]) -> String 
                     Axis::Weight { name, .. } => {
                         format!("{:.2}", axes::weight(&r.config, name))
                     }
-                    Axis::Reading { .. } => axes::value(&r.config, a).to_string(),
+                    Axis::Reading { .. } | Axis::Adapt { .. } => {
+                        axes::value(&r.config, a).to_string()
+                    }
                 })
             })
             .collect();
@@ -369,7 +371,7 @@ fn sweep_chart(
 ) -> Chart {
     let weight_axis = axes.iter().find_map(|a| match a {
         Axis::Weight { name, values } => Some((name.as_str(), values)),
-        Axis::Reading { .. } => None,
+        Axis::Reading { .. } | Axis::Adapt { .. } => None,
     });
     let axis = weight_axis.map(|a| a.0).unwrap_or("similarity");
     let mut series: std::collections::BTreeMap<String, Series> = Default::default();

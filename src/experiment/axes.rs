@@ -1,7 +1,9 @@
 //! Sweep and eval dimensions: a weight range (`similarity=0.5:0.9:0.1`) or a set of values of
-//! one reading (`ties=age,random`), and `--set NAME=VALUE` for a single reading. A point of a
-//! grid is a whole agent configuration, so weights and readings vary together.
+//! one reading (`ties=age,random`) or of a parameter of an `adapt` rule
+//! (`adapt.novelty.rate=0.01:0.05:0.01`), and `--set NAME=VALUE` for a single reading or rule
+//! parameter. A point of a grid is a whole agent configuration, so they all vary together.
 
+use crate::agent::adapt;
 use crate::agent::config::{AgentConfig, ReadingError, Readings};
 use crate::experiment::weights;
 
@@ -15,12 +17,16 @@ pub enum Axis {
     Weight { name: String, values: Vec<f64> },
     /// Values of one reading of the paper (`docs/model.md`).
     Reading { name: String, values: Vec<String> },
+    /// Values of a parameter of an `adapt` rule: `adapt.novelty.rate` (`agent/adapt.rs`).
+    Adapt { name: String, values: Vec<f64> },
 }
 
 impl Axis {
     pub fn name(&self) -> &str {
         match self {
-            Axis::Weight { name, .. } | Axis::Reading { name, .. } => name,
+            Axis::Weight { name, .. } | Axis::Reading { name, .. } | Axis::Adapt { name, .. } => {
+                name
+            }
         }
     }
 
@@ -28,6 +34,7 @@ impl Axis {
         match self {
             Axis::Weight { values, .. } => values.len(),
             Axis::Reading { values, .. } => values.len(),
+            Axis::Adapt { values, .. } => values.len(),
         }
     }
 
@@ -68,6 +75,9 @@ pub fn parse_axis(spec: &str) -> Result<Axis, AxisError> {
         )));
     };
     let name = name.trim();
+    if let Some(param) = name.strip_prefix(adapt::PREFIX) {
+        return adapt_axis(spec, name, param, values);
+    }
     if weights::NAMES.contains(&name) || values.contains(':') {
         let (name, values) = weights::parse_axis(spec)?;
         return Ok(Axis::Weight { name, values });
@@ -112,6 +122,52 @@ pub fn parse_axis(spec: &str) -> Result<Axis, AxisError> {
     })
 }
 
+/// `adapt.novelty.rate=0.01:0.05:0.01` or `adapt.novelty.limit=0.1,0.2`: numbers, each
+/// checked against the parameter's range (the rule itself must exist when the grid is made).
+fn adapt_axis(spec: &str, name: &str, param: &str, values: &str) -> Result<Axis, AxisError> {
+    let (weight, p) = param.split_once('.').ok_or_else(|| {
+        AxisError(format!(
+            "`{name}` is not `adapt.WEIGHT.PARAM`; vary e.g. `adapt.novelty.rate=0.01:0.05:0.01` or `adapt.novelty.limit=0.1,0.2` (the parameters are {})",
+            list(&adapt::PARAMS)
+        ))
+    })?;
+    let mut probe =
+        adapt::AdaptRule::parse(weight, "decay 0.5 until 0").map_err(|e| AxisError(e.message))?;
+    let points: Vec<f64> = if values.contains(':') {
+        // The same START:STOP:STEP as a weight's, expanded without a weight's name check.
+        let (_, pts) = weights::parse_axis(&format!("similarity={values}"))
+            .map_err(|_| AxisError(format!("`{spec}` is not `{name}=START:STOP:STEP` with numbers from 0 to 1 (e.g. `{name}=0.01:0.05:0.01`)")))?;
+        pts
+    } else {
+        values
+            .split(',')
+            .map(str::trim)
+            .filter(|v| !v.is_empty())
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| AxisError(format!("`{v}` in `{spec}` is not a number")))
+            })
+            .collect::<Result<_, _>>()?
+    };
+    if points.is_empty() {
+        return Err(AxisError(format!("`{spec}` names no values")));
+    }
+    if points.len() > MAX_POINTS {
+        return Err(AxisError(format!(
+            "`{spec}` has more than {MAX_POINTS} points"
+        )));
+    }
+    for v in &points {
+        probe
+            .set_param(p, &v.to_string())
+            .map_err(|e| AxisError(e.message))?;
+    }
+    Ok(Axis::Adapt {
+        name: name.to_string(),
+        values: points,
+    })
+}
+
 fn list(names: &[&str]) -> String {
     names
         .iter()
@@ -120,15 +176,20 @@ fn list(names: &[&str]) -> String {
         .join(", ")
 }
 
-/// `--set NAME=VALUE`: one reading.
-pub fn apply_set(readings: &mut Readings, spec: &str) -> Result<(), AxisError> {
+/// `--set NAME=VALUE`: one reading, or an `adapt` rule (`adapt.novelty=decay 0.01 toward 0.2`)
+/// or one of its parameters (`adapt.novelty.rate=0.02`).
+pub fn apply_set(config: &mut AgentConfig, spec: &str) -> Result<(), AxisError> {
     let Some((name, value)) = spec.split_once('=') else {
         return Err(AxisError(format!(
             "`{spec}` is not `NAME=VALUE` (e.g. `keys=pair`)"
         )));
     };
     let (name, value) = (name.trim(), value.trim());
-    readings.set(name, value).map_err(|e| {
+    if let Some(rule) = name.strip_prefix(adapt::PREFIX) {
+        return adapt::set(&mut config.adapt, rule, value)
+            .map_err(|e| reading_error_adapt(e, rule));
+    }
+    config.readings.set(name, value).map_err(|e| {
         let word = if Readings::values(name).is_none() {
             name
         } else {
@@ -136,6 +197,18 @@ pub fn apply_set(readings: &mut Readings, spec: &str) -> Result<(), AxisError> {
         };
         reading_error(e, word)
     })
+}
+
+fn reading_error_adapt(e: adapt::AdaptError, word: &str) -> AxisError {
+    let word = word.split('.').next().unwrap_or(word);
+    let hint = e
+        .expected
+        .iter()
+        .min_by_key(|n| strsim::levenshtein(n, word))
+        .filter(|n| strsim::levenshtein(n, word) <= 3)
+        .map(|n| format!("; did you mean `{n}`?"))
+        .unwrap_or_default();
+    AxisError(format!("{}{hint}", e.message))
 }
 
 /// Every combination of the axes' points, first axis slowest; at most [`MAX_POINTS`].
@@ -173,6 +246,15 @@ pub fn grid(base: &AgentConfig, axes: &[Axis]) -> Result<Vec<AgentConfig>, AxisE
                         next.push(c);
                     }
                 }
+                Axis::Adapt { name, values } => {
+                    let rule = name.strip_prefix(adapt::PREFIX).unwrap_or(name);
+                    for v in values {
+                        let mut c = p.clone();
+                        adapt::set(&mut c.adapt, rule, &v.to_string())
+                            .map_err(|e| AxisError(e.message))?;
+                        next.push(c);
+                    }
+                }
             }
         }
         points = next;
@@ -185,6 +267,12 @@ pub fn value(config: &AgentConfig, axis: &Axis) -> String {
     match axis {
         Axis::Weight { name, .. } => format!("{}", round9(weight(config, name))),
         Axis::Reading { name, .. } => config.readings.get(name).unwrap_or_default(),
+        Axis::Adapt { name, .. } => adapt::get(
+            &config.adapt,
+            name.strip_prefix(adapt::PREFIX).unwrap_or(name),
+        )
+        .map(|x| format!("{}", round9(x)))
+        .unwrap_or_default(),
     }
 }
 
@@ -267,12 +355,45 @@ mod tests {
 
     #[test]
     fn set_one_reading() {
-        let mut r = Readings::PAPER;
-        apply_set(&mut r, "keys=pair").unwrap();
-        assert_eq!(r.keys, crate::agent::config::Keys::Pair);
-        assert!(apply_set(&mut r, "keys").is_err());
-        assert!(apply_set(&mut r, "sit_out=0").is_err());
-        apply_set(&mut r, "sit_out=3").unwrap();
-        assert_eq!(r.sit_out, 3);
+        let mut c = AgentConfig::default();
+        c.readings = Readings::PAPER;
+        apply_set(&mut c, "keys=pair").unwrap();
+        assert_eq!(c.readings.keys, crate::agent::config::Keys::Pair);
+        assert!(apply_set(&mut c, "keys").is_err());
+        assert!(apply_set(&mut c, "sit_out=0").is_err());
+        apply_set(&mut c, "sit_out=3").unwrap();
+        assert_eq!(c.readings.sit_out, 3);
+    }
+
+    #[test]
+    fn adapt_rules_are_set_and_varied() {
+        let mut c = AgentConfig::default();
+        // A parameter of a rule that does not exist says how to add one.
+        let e = apply_set(&mut c, "adapt.novelty.rate=0.1").unwrap_err();
+        assert!(e.0.contains("no adapt rule for `novelty`"), "{e}");
+        apply_set(&mut c, "adapt.novelty=decay 0.1 until 0.2").unwrap();
+        apply_set(&mut c, "adapt.novelty.limit=0.3").unwrap();
+        assert_eq!(c.adapt[0].limit, 0.3);
+        let e = apply_set(&mut c, "adapt.novelty.rate=2").unwrap_err();
+        assert!(e.0.contains("at most 1"), "{e}");
+        let e = apply_set(&mut c, "adapt.novelt=decay 0.1 until 0.2").unwrap_err();
+        assert!(e.0.contains("did you mean `novelty`"), "{e}");
+        let axes = [parse_axis("adapt.novelty.rate=0.1:0.3:0.1").unwrap()];
+        let pts = grid(&c, &axes).unwrap();
+        let labels: Vec<String> = pts.iter().map(|p| label(p, &axes)).collect();
+        assert_eq!(
+            labels,
+            [
+                "adapt.novelty.rate=0.1",
+                "adapt.novelty.rate=0.2",
+                "adapt.novelty.rate=0.3"
+            ]
+        );
+        assert_eq!(parse_axis("adapt.schema.limit=0.5,0.7").unwrap().len(), 2);
+        assert!(parse_axis("adapt.schema.limit=0.5,1.7").is_err());
+        assert!(parse_axis("adapt.schema=0.5,0.7").is_err());
+        assert!(parse_axis("adapt.schema.speed=0.5").is_err());
+        // A grid over a rule the scenario lacks is refused.
+        assert!(grid(&AgentConfig::default(), &axes).is_err());
     }
 }

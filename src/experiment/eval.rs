@@ -675,6 +675,7 @@ mod tests {
             excitation: 0.0,
             success: true,
             learned: Vec::new(),
+            weights: None,
             members: Vec::new(),
             before: Default::default(),
             world: Default::default(),

@@ -182,6 +182,14 @@ pub fn step_record(
         excitation: round(step.excitation),
         success: step.success,
         learned: step.learned.clone(),
+        weights: step
+            .weights
+            .map(|w| crate::experiment::trace::HeaderWeights {
+                similarity: round(w.similarity),
+                novelty: round(w.novelty),
+                object: round(w.object),
+                schema: round(w.schema),
+            }),
         members: step
             .members
             .iter()

@@ -105,6 +105,10 @@ pub struct StepRecord {
     pub success: bool,
     /// Ids of the schemas and chains learned in this execution.
     pub learned: Vec<String>,
+    /// ω1..ω4 in force when this execution was chosen; written only when the agent block has
+    /// `adapt` rules (the weights then change from step to step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<HeaderWeights>,
     /// A chain's members in order and what became of each (empty for a schema).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub members: Vec<MemberRecord>,

@@ -12,7 +12,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use serde::Serialize;
 
-use crate::experiment::trace::{CandidateRecord, Header, StepRecord};
+use crate::experiment::trace::{CandidateRecord, Header, HeaderWeights, StepRecord};
 
 /// Excitations closer than this are equal: the agent's tie (1e-12) plus the trace's rounding
 /// to 12 decimals.
@@ -109,6 +109,10 @@ pub struct Explanation {
     pub mode: String,
     pub excitation: f64,
     pub success: bool,
+    /// The weights it was chosen with, when `adapt` rules changed them during the run (the
+    /// terms are taken apart with these, not the header's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weights: Option<HeaderWeights>,
     /// Every candidate, best first, as the trace lists them.
     pub rows: Vec<Row>,
     /// Why the winner won, in sentences.
@@ -204,6 +208,23 @@ impl Context<'_> {
 
 /// Explain one step; `history` holds the steps before it.
 pub fn explain(ctx: &Context<'_>, step: &StepRecord, history: &History) -> Explanation {
+    // With `adapt` rules the step carries the weights it was scored with.
+    let adapted;
+    let local;
+    let ctx = match (step.weights, ctx.header) {
+        (Some(weights), Some(h)) => {
+            adapted = Header {
+                weights,
+                ..h.clone()
+            };
+            local = Context {
+                header: Some(&adapted),
+                diffs: ctx.diffs,
+            };
+            &local
+        }
+        _ => ctx,
+    };
     let winner = winner_index(step);
     let rows: Vec<Row> = step
         .candidates
@@ -225,6 +246,7 @@ pub fn explain(ctx: &Context<'_>, step: &StepRecord, history: &History) -> Expla
         mode: step.mode.clone(),
         excitation: step.excitation,
         success: step.success,
+        weights: step.weights,
         why: why(ctx, step, winner, history),
         outcome: outcome(step),
         changes: changes(&step.before, &step.world),
@@ -653,6 +675,16 @@ pub fn to_text(e: &Explanation, before: &World) -> String {
         if e.success { "succeeded" } else { "failed" },
         f4(e.excitation)
     );
+    if let Some(w) = e.weights {
+        let _ = writeln!(
+            s,
+            "  weights (adapted): similarity {} novelty {} object {} schema {}",
+            f4(w.similarity),
+            f4(w.novelty),
+            f4(w.object),
+            f4(w.schema)
+        );
+    }
     if !before.is_empty() {
         let _ = writeln!(s, "  world before:");
         for l in world_lines(before).iter().take(40) {

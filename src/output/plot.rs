@@ -496,6 +496,7 @@ mod tests {
             excitation,
             success: true,
             learned: vec![],
+            weights: None,
             members: Vec::new(),
             before: Default::default(),
             world: Default::default(),

@@ -268,6 +268,8 @@ pub enum AgentItem {
     Excitation(Ident),
     /// `model { name: value, ... }`: switches of the readings (`docs/model.md`).
     Readings(Vec<(Ident, (String, Span))>),
+    /// `adapt { novelty: decay 0.01 toward 0.2 }`: weights that change with experience.
+    Adapt(Vec<AdaptDecl>),
     ChainLimit((String, Span)),
     MotorProgram {
         successes: (String, Span),
@@ -279,6 +281,19 @@ pub enum AgentItem {
         percent: bool,
     },
     Bootstrap(BootstrapDecl),
+}
+
+/// One rule of an `adapt { }` block, each word with its span (checked by `model`).
+#[derive(Clone, Debug)]
+pub struct AdaptDecl {
+    pub weight: Ident,
+    pub verb: Ident,
+    pub rate: (String, Span),
+    /// The word after `per`, if any.
+    pub event: Option<Ident>,
+    pub bound: Ident,
+    pub limit: (String, Span),
+    pub span: Span,
 }
 
 #[derive(Clone, Debug)]

@@ -589,6 +589,9 @@ fn construct_help(rule: &str) -> Option<&'static str> {
         | "sum" | "product" | "unary" | "postfix" | "call" | "tuple" => {
             "an expression is made of names, numbers, `o.property`, `(x, y)`, `f(…)`, operators and `not`"
         }
+        "adapt" | "adapt_rule" | "adapt_per" | "kw_per" => {
+            "an adapt rule is written `adapt { novelty: decay 0.01 toward 0.2, schema: grow 0.02 per success until 0.7 }`"
+        }
         "agent_block" | "weights" | "weight" | "excitation" | "readings" | "reading"
         | "chain_limit" | "motor_program" | "tolerance" | "bootstrap" | "generator" | "pattern" => {
             "the agent block holds `weights { … }`, `excitation paper`, `model { keys: pair }`, `chain limit 5`, `motor program after 4 successes at 80%`, `tolerance 10%` and `bootstrap …` lines"
@@ -1220,12 +1223,37 @@ fn named_values(cx: &Cx, p: P, span: Span) -> Vec<(Ident, (String, Span))> {
         .collect()
 }
 
+/// `novelty: decay 0.01 per success toward 0.2`: the words in order, `per` optional.
+fn adapt_rule(cx: &Cx, p: P) -> Option<AdaptDecl> {
+    let span = cx.span(&p);
+    let mut event = None;
+    let mut words = Vec::new();
+    for q in p.into_inner() {
+        if q.as_rule() == Rule::adapt_per {
+            event = q.into_inner().nth(1).map(|w| cx.ident(w));
+        } else {
+            words.push(q);
+        }
+    }
+    let mut it = words.into_iter();
+    Some(AdaptDecl {
+        weight: cx.ident(it.next()?),
+        verb: cx.ident(it.next()?),
+        rate: cx.text(it.next()?),
+        event,
+        bound: cx.ident(it.next()?),
+        limit: cx.text(it.next()?),
+        span,
+    })
+}
+
 fn agent_item(cx: &Cx, p: P) -> Option<AgentItem> {
     let span = cx.span(&p);
     Some(match p.as_rule() {
         Rule::weights => AgentItem::Weights(named_values(cx, p, span), span),
         Rule::excitation => AgentItem::Excitation(p.into_inner().next().map(|x| cx.ident(x))?),
         Rule::readings => AgentItem::Readings(named_values(cx, p, span)),
+        Rule::adapt => AgentItem::Adapt(p.into_inner().filter_map(|r| adapt_rule(cx, r)).collect()),
         Rule::chain_limit => AgentItem::ChainLimit(p.into_inner().next().map(|x| cx.text(x))?),
         Rule::motor_program => {
             let nums: Vec<_> = p

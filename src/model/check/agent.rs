@@ -6,6 +6,7 @@ impl Checker<'_> {
     pub(super) fn agent(&mut self, a: &ast::AgentBlock, world: &WorldModel, out: &mut AgentConfig) {
         // The preset first, then the switches that refine it, wherever they are written.
         let mut switches: Vec<&(ast::Ident, (String, Span))> = Vec::new();
+        let mut adapts: Vec<&ast::AdaptDecl> = Vec::new();
         for it in &a.items {
             match it {
                 ast::AgentItem::Weights(ws, span) => {
@@ -98,6 +99,7 @@ impl Checker<'_> {
                     }
                 },
                 ast::AgentItem::Readings(items) => switches.extend(items),
+                ast::AgentItem::Adapt(rules) => adapts.extend(rules),
                 ast::AgentItem::ChainLimit(v) => match v.0.parse::<usize>() {
                     Ok(n) if (1..=100).contains(&n) => out.chain_limit = n,
                     _ => self.problems.push(
@@ -165,6 +167,7 @@ impl Checker<'_> {
                 ast::AgentItem::Bootstrap(b) => self.bootstrap(b, world, out),
             }
         }
+        self.adapt(&adapts, out);
         let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
         for (name, (value, vspan)) in switches {
             if seen.insert(name.name.as_str(), name.span).is_some() {

@@ -4,6 +4,7 @@
 //! rules) in dependency order; `expr.rs` checks conditions, expressions and effects;
 //! `agent.rs`, `experiment.rs` and `hardware.rs` check the blocks of those names.
 
+mod adapt;
 mod agent;
 mod experiment;
 mod expr;

@@ -542,6 +542,7 @@ mod tests {
                 excitation: 1.0,
                 success: true,
                 learned: vec![],
+                weights: None,
                 members: vec![],
                 before: BTreeMap::new(),
                 world: BTreeMap::new(),
