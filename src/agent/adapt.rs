@@ -336,14 +336,14 @@ impl AdaptRule {
             Direction::Grow => w >= self.limit,
         };
         stuck.then(|| {
+            let (verb, side, way) = match self.direction {
+                Direction::Decay => ("decay", "at or below", "lowers"),
+                Direction::Grow => ("grow", "at or above", "raises"),
+            };
             format!(
-                "`{}` starts at {} and would {} to {}: the rule never changes it",
+                "`{}` starts at {}, {side} its limit {}: a `{verb}` only ever {way} it, so the rule never changes it",
                 self.weight.name(),
                 round9(w),
-                match self.direction {
-                    Direction::Decay => "decay (only ever down)",
-                    Direction::Grow => "grow (only ever up)",
-                },
                 self.limit
             )
         })

@@ -149,7 +149,7 @@ pub struct AgentArgs {
     #[arg(long, value_name = "NAME")]
     pub excitation: Option<String>,
     /// Set one reading of the paper, e.g. `--set keys=pair --set ties=random`
-    /// (docs/model.md lists them).
+    /// (docs/model.md lists them), or an adapt rule: `--set adapt.novelty.rate=0.02`.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// Start from a memory saved by `--memory-out`.
@@ -200,7 +200,8 @@ pub struct RunArgs {
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     pub file: PathBuf,
-    /// A weight range, e.g. `similarity=0.5:0.9:0.1`; repeat to sweep a grid.
+    /// A weight range, e.g. `similarity=0.5:0.9:0.1`, readings (`ties=age,random`) or an adapt
+    /// rule's parameter (`adapt.novelty.rate=0.01:0.05:0.01`); repeat to sweep a grid.
     #[arg(long, value_name = "NAME=START:STOP:STEP", required = true)]
     pub vary: Vec<String>,
     /// One JSON line per point (every step, and how each stage ended) instead of the table
@@ -239,8 +240,9 @@ pub struct EvalArgs {
     /// docs/model.md lists them).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
-    /// An axis to evaluate across: a weight range (`similarity=0.5:0.9:0.1`) or readings
-    /// (`ties=age,random`); repeat for a grid.
+    /// An axis to evaluate across: a weight range (`similarity=0.5:0.9:0.1`), readings
+    /// (`ties=age,random`) or an adapt rule's parameter (`adapt.novelty.rate=0.01,0.05`);
+    /// repeat for a grid.
     #[arg(long, value_name = "AXIS")]
     pub vary: Vec<String>,
     /// JSON lines (one per world, one per run, and a total) instead of a table.

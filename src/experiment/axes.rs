@@ -355,8 +355,10 @@ mod tests {
 
     #[test]
     fn set_one_reading() {
-        let mut c = AgentConfig::default();
-        c.readings = Readings::PAPER;
+        let mut c = AgentConfig {
+            readings: Readings::PAPER,
+            ..AgentConfig::default()
+        };
         apply_set(&mut c, "keys=pair").unwrap();
         assert_eq!(c.readings.keys, crate::agent::config::Keys::Pair);
         assert!(apply_set(&mut c, "keys").is_err());

@@ -594,7 +594,7 @@ fn construct_help(rule: &str) -> Option<&'static str> {
         }
         "agent_block" | "weights" | "weight" | "excitation" | "readings" | "reading"
         | "chain_limit" | "motor_program" | "tolerance" | "bootstrap" | "generator" | "pattern" => {
-            "the agent block holds `weights { … }`, `excitation paper`, `model { keys: pair }`, `chain limit 5`, `motor program after 4 successes at 80%`, `tolerance 10%` and `bootstrap …` lines"
+            "the agent block holds `weights { … }`, `excitation paper`, `model { keys: pair }`, `adapt { novelty: decay 0.01 toward 0.2 }`, `chain limit 5`, `motor program after 4 successes at 80%`, `tolerance 10%` and `bootstrap …` lines"
         }
         "kw_each" | "kw_most" | "kw_stage" | "experiment_block" | "stage" | "run_for" | "until"
         | "at_most" | "after_each" | "add_op_stage" | "remove_op" | "reset_op" => {

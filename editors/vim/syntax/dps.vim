@@ -10,7 +10,7 @@ syn keyword dpsImport use std
 syn keyword dpsDeclaration grid property body object sensor action rule agent experiment hardware stage
 syn keyword dpsRule on when set remove emit top no at for where in each cell noise add reset until goal run after most
 syn keyword dpsOperatorWord and or not
-syn keyword dpsAgent weights excitation model chain limit motor program successes tolerance bootstrap expect
+syn keyword dpsAgent weights excitation model adapt per decay grow toward chain limit motor program successes tolerance bootstrap expect
 syn keyword dpsHardware port commands status sensors success failure pending timeout home perceive read send sends observe as from
 syn keyword dpsType symbol bool position int float column row
 syn keyword dpsBoolean true false
