@@ -507,7 +507,14 @@ fn dps_check_exit_codes_and_json() {
     // A folder is its .dps files.
     let (code, out, err) = dps(&["check", "scenarios"]);
     assert_eq!(code, 0, "{err}");
-    assert_eq!(out.lines().count(), 7, "{out}");
+    let shipped = std::fs::read_dir("scenarios")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "dps"))
+        .count();
+    assert!(shipped >= 7);
+    assert_eq!(out.lines().count(), shipped, "{out}");
     let (code, _, err) = dps(&[
         "--error-format",
         "json",
