@@ -98,6 +98,14 @@ fn without_rules_no_step_carries_weights() {
     let st = steps(&trace);
     assert!(!st.is_empty());
     assert!(st.iter().all(|s| s.get("weights").is_none()));
+    let text = std::fs::read_to_string(&trace).unwrap_or_default();
+    assert!(
+        !text
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .contains("\"adapt\"")
+    );
 }
 
 #[test]
@@ -156,9 +164,31 @@ fn explain_shows_the_weights_a_step_was_chosen_with() {
     let trace = tmp("explain.jsonl");
     let (code, _, err) = dps(&["run", SHOWN, "--seed", "1", "--trace", &trace, "-q"]);
     assert_eq!(code, 0, "{err}");
+    // The header names the rules; the step its weights.
+    let header: Value = serde_json::from_str(
+        std::fs::read_to_string(&trace)
+            .unwrap_or_default()
+            .lines()
+            .next()
+            .unwrap_or_default(),
+    )
+    .unwrap();
+    assert_eq!(
+        header["adapt"],
+        serde_json::json!([
+            "novelty: decay 0.005 toward 0.1",
+            "schema: grow 0.05 per success until 0.7"
+        ])
+    );
     // Before step 3: novelty 0.1 + 0.4 · 0.995² = 0.49601.
     let (code, out, err) = dps(&["explain", &trace, "--step", "3"]);
     assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains(
+            "(adapting: novelty: decay 0.005 toward 0.1; schema: grow 0.05 per success until 0.7)"
+        ),
+        "{out}"
+    );
     assert!(
         out.contains("weights (adapted): similarity 0.5040 novelty 0.4960"),
         "{out}"
@@ -213,6 +243,22 @@ fn set_adds_or_changes_a_rule_from_the_command_line() {
         assert_eq!(code, 2, "{bad}: {err}");
         assert!(err.contains(says), "{bad}: {err}");
     }
+    // `--weights` may leave a rule nothing to do: a warning, and the weight stays.
+    let (code, _, err) = dps(&[
+        "run",
+        SHOWN,
+        "--weights",
+        "novelty=0.05",
+        "--trace",
+        &trace,
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("warning: adapt rule `novelty: decay 0.005 toward 0.1`"),
+        "{err}"
+    );
+    assert!(steps(&trace).iter().all(|s| w(s, "novelty") == 0.05));
     let (code, _, err) = dps(&[
         "run",
         "scenarios/experiment-2-sim.dps",

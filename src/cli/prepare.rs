@@ -55,6 +55,17 @@ pub fn configure(scenario: &Scenario, args: &AgentArgs) -> Result<AgentConfig, F
         weights::apply_overrides(&mut config.weights, spec)
             .map_err(|e| Failure::Usage(format!("--weights: {e}")))?;
     }
+    // The checker refuses such a rule against the block's weights; `--weights`/`--set` may
+    // still make one: say so rather than let it do nothing unseen.
+    for r in &config.adapt {
+        if let Some(why) = r.inert_from(&config.weights) {
+            eprintln!(
+                "warning: adapt rule `{}: {}`: {why}",
+                r.weight.name(),
+                r.text()
+            );
+        }
+    }
     Ok(config)
 }
 

@@ -48,6 +48,9 @@ pub struct Header {
     pub switched: BTreeMap<String, String>,
     /// ω1..ω4.
     pub weights: HeaderWeights,
+    /// The `adapt` rules, as written (`novelty: decay 0.01 toward 0.2`); absent without rules.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub adapt: Vec<String>,
     pub seed: u64,
     /// The longest chain, in schemas.
     pub chain_limit: usize,
@@ -217,6 +220,11 @@ pub fn header(
             object: round12(w.object),
             schema: round12(w.schema),
         },
+        adapt: config
+            .adapt
+            .iter()
+            .map(|r| format!("{}: {}", r.weight.name(), r.text()))
+            .collect(),
         seed: config.seed,
         chain_limit: config.chain_limit,
         motor_program: (

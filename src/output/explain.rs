@@ -753,8 +753,13 @@ pub fn header_text(h: &Header) -> String {
             format!("{} ({})", s.name, parts.join("; "))
         })
         .collect();
+    let adapt = if h.adapt.is_empty() {
+        String::new()
+    } else {
+        format!(" (adapting: {})", h.adapt.join("; "))
+    };
     format!(
-        "trace of `{}` ({}), preset {}{switched}, weights similarity {} novelty {} object {} schema {}, seed {}\nstages: {}",
+        "trace of `{}` ({}), preset {}{switched}, weights similarity {} novelty {} object {} schema {}{adapt}, seed {}\nstages: {}",
         h.scenario,
         h.body,
         h.preset,
