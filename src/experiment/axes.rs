@@ -319,7 +319,10 @@ mod tests {
                 values: vec!["age".into(), "random".into()]
             }
         );
-        assert_eq!(parse_axis("keys=*").unwrap().len(), 5);
+        assert_eq!(
+            parse_axis("keys=*").unwrap().len(),
+            crate::agent::config::Keys::NAMES.len()
+        );
         let e = parse_axis("ties=age,randm").unwrap_err();
         assert!(e.0.contains("did you mean `random`"), "{e}");
         let e = parse_axis("tise=age").unwrap_err();
