@@ -91,6 +91,9 @@ pub struct Memory {
     pub(crate) bound_runs: BTreeMap<(SchemaId, StatKey), (u32, u64)>,
     /// `chain_depth: 2`: the motor programs by first member, and the chains of chains.
     pub(crate) programs: super::hierarchy::Programs,
+    /// The weights `adapt` rules moved them to, so a resumed run continues (`adapt.rs`);
+    /// saved only when there are rules.
+    pub(crate) weights: Option<super::config::Weights>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -107,6 +110,8 @@ struct MemoryData {
     bound_runs: Vec<((SchemaId, StatKey), (u32, u64))>,
     #[serde(default)]
     programs: Vec<(ChainId, Vec<(u32, u32)>)>,
+    #[serde(default)]
+    weights: Option<super::config::Weights>,
 }
 
 impl From<MemoryData> for Memory {
@@ -159,6 +164,7 @@ impl From<MemoryData> for Memory {
                 .filter(|((s, _), _)| (s.0 as usize) < n)
                 .collect(),
             programs,
+            weights: d.weights,
         };
         m.reindex(Matcher::default());
         m
@@ -210,6 +216,9 @@ impl Serialize for Memory {
             .collect();
         if !programs.is_empty() {
             st.serialize_field("programs", &programs)?;
+        }
+        if let Some(w) = &self.weights {
+            st.serialize_field("weights", w)?;
         }
         st.end()
     }
@@ -341,6 +350,7 @@ impl Memory {
             general_chains: Default::default(),
             bound_runs: BTreeMap::new(),
             programs: Default::default(),
+            weights: None,
         }
     }
 

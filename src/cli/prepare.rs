@@ -47,13 +47,24 @@ pub fn configure(scenario: &Scenario, args: &AgentArgs) -> Result<AgentConfig, F
         config.set_excitation(excitation_model(name)?);
     }
     for spec in &args.set {
-        crate::experiment::axes::apply_set(&mut config.readings, spec)
+        crate::experiment::axes::apply_set(&mut config, spec)
             .map_err(|e| Failure::Usage(format!("--set: {e}")))?;
     }
     config.seed = args.seed;
     if let Some(spec) = &args.weights {
         weights::apply_overrides(&mut config.weights, spec)
             .map_err(|e| Failure::Usage(format!("--weights: {e}")))?;
+    }
+    // The checker refuses such a rule against the block's weights; `--weights`/`--set` may
+    // still make one: say so rather than let it do nothing unseen.
+    for r in &config.adapt {
+        if let Some(why) = r.inert_from(&config.weights) {
+            eprintln!(
+                "warning: adapt rule `{}: {}`: {why}",
+                r.weight.name(),
+                r.text()
+            );
+        }
     }
     Ok(config)
 }

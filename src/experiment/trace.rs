@@ -48,6 +48,9 @@ pub struct Header {
     pub switched: BTreeMap<String, String>,
     /// ω1..ω4.
     pub weights: HeaderWeights,
+    /// The `adapt` rules, as written (`novelty: decay 0.01 toward 0.2`); absent without rules.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub adapt: Vec<String>,
     pub seed: u64,
     /// The longest chain, in schemas.
     pub chain_limit: usize,
@@ -105,6 +108,10 @@ pub struct StepRecord {
     pub success: bool,
     /// Ids of the schemas and chains learned in this execution.
     pub learned: Vec<String>,
+    /// ω1..ω4 in force when this execution was chosen; written only when the agent block has
+    /// `adapt` rules (the weights then change from step to step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<HeaderWeights>,
     /// A chain's members in order and what became of each (empty for a schema).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub members: Vec<MemberRecord>,
@@ -213,6 +220,11 @@ pub fn header(
             object: round12(w.object),
             schema: round12(w.schema),
         },
+        adapt: config
+            .adapt
+            .iter()
+            .map(|r| format!("{}: {}", r.weight.name(), r.text()))
+            .collect(),
         seed: config.seed,
         chain_limit: config.chain_limit,
         motor_program: (
