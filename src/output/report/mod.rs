@@ -75,6 +75,9 @@ struct Compact {
     outcome: Vec<u32>,
     changes: Vec<u32>,
     members: Vec<(u32, bool, Option<bool>)>,
+    /// The weights it was chosen with, when `adapt` rules moved them (in ten-thousandths:
+    /// similarity, novelty, object, schema).
+    weights: Option<[i32; 4]>,
 }
 
 /// A report being built from a run's records.
@@ -187,6 +190,9 @@ impl RunReport {
                         .map(|m| (st.id(&m.id) as u32, m.ran, m.success))
                         .collect(),
                     candidates,
+                    weights: s
+                        .weights
+                        .map(|w| [q4(w.similarity), q4(w.novelty), q4(w.object), q4(w.schema)]),
                 };
                 self.kept += compact.candidates.len();
                 self.steps.push(compact);
@@ -253,6 +259,7 @@ impl RunReport {
                     s.outcome,
                     s.changes,
                     s.members,
+                    s.weights,
                 ])
             })
             .collect();
@@ -555,5 +562,43 @@ mod tests {
         assert!(r.steps.iter().all(|s| s.candidates.len() == 16));
         assert!(r.steps.iter().all(|s| s.all == 50 && s.winner == Some(0)));
         assert!(html.contains("\"kept\":16"));
+    }
+
+    #[test]
+    fn a_step_chosen_with_adapted_weights_carries_them() {
+        let mut r = RunReport::default();
+        let step = |n: u32, weights| {
+            Record::Step(crate::experiment::trace::StepRecord {
+                stage: "play".into(),
+                step: n,
+                kind: "schema".into(),
+                id: "s0".into(),
+                actions: vec!["grasp".into()],
+                mode: "single".into(),
+                excitation: 1.0,
+                success: true,
+                learned: vec![],
+                weights,
+                members: vec![],
+                before: BTreeMap::new(),
+                world: BTreeMap::new(),
+                candidates: vec![],
+            })
+        };
+        let w = crate::experiment::trace::HeaderWeights {
+            similarity: 0.504,
+            novelty: 0.496,
+            object: 0.5,
+            schema: 0.5,
+        };
+        r.add(&step(1, None));
+        r.add(&step(2, Some(w)));
+        let html = r.to_html("t", None);
+        // The 16th field of a step: the weights in ten-thousandths, or null without rules.
+        assert!(html.contains("[],null]"), "step 1 has no adapted weights");
+        assert!(
+            html.contains("[],[5040,4960,5000,5000]]"),
+            "step 2 carries them"
+        );
     }
 }

@@ -324,6 +324,10 @@
     var out = ['<b>step ' + s[0] + '</b> (stage ' + esc(S[s[1]]) + '): ' + (isChain(s[2]) ? 'chain ' : 'schema ') +
       esc(S[s[2]]) + ' [' + esc(S[s[3]]) + '], ' + MODES[s[4]] + ', ' + (s[6] ? 'succeeded' : 'failed') +
       ', excitation ' + f4(s[5])];
+    if (s[15]) {
+      out.push('<div class="small">weights (adapted): similarity ' + f4(s[15][0]) + ' novelty ' + f4(s[15][1]) +
+        ' object ' + f4(s[15][2]) + ' schema ' + f4(s[15][3]) + '</div>');
+    }
     out.push('<div><b>why</b><ul>' + s[11].map(function (w) { return '<li>' + esc(w) + '</li>'; }).join('') + '</ul></div>');
     out.push('<div>' + s[12].map(esc).join('<br>') + '</div>');
     if (s[13].length) out.push('<div class="small">changed: ' + esc(s[13].join('; ')) + '</div>');
