@@ -89,3 +89,38 @@ fn with_depth_one_no_chain_is_longer_than_five() {
     );
     assert!(memory.get("programs").is_none());
 }
+
+#[test]
+fn a_hand_edited_memory_with_bad_ranges_and_successions_loads() {
+    let (_, mut memory) = run("4", "2");
+    // A range past the end of any chain (its sum does not fit in 32 bits), a range on a chain
+    // that does not exist, and successions of schemas that do not exist.
+    memory["programs"] = serde_json::json!([
+        [0, [[4_294_967_295u64, 4_294_967_295u64]]],
+        [999_999, [[0, 2]]]
+    ]);
+    memory["successions"] = serde_json::json!([[999_999, 0], [0, 999_999]]);
+    let dir = std::env::temp_dir().join(format!("dps-hierarchy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    let path = dir.join("edited.memory.json");
+    std::fs::write(&path, memory.to_string()).unwrap_or_else(|e| panic!("{e}"));
+    let p = path.to_string_lossy().into_owned();
+    let (steps, again) = traced::traced_run(
+        &[
+            "run",
+            WORLD,
+            "--seed",
+            "4",
+            "-q",
+            "--set",
+            "chain_depth=2",
+            "--memory-in",
+            &p,
+        ],
+        "hierarchy-edited",
+    );
+    assert!(!steps.is_empty());
+    // The bad ranges are dropped, not kept.
+    let kept = again["programs"].as_array().cloned().unwrap_or_default();
+    assert!(kept.iter().all(|e| e[0] != 999_999 && e[1][0][0] != 4_294_967_295u64));
+}

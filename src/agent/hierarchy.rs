@@ -52,7 +52,7 @@ impl Programs {
     pub(crate) fn inner(&self, id: ChainId, i: usize) -> bool {
         self.spans.get(&id).is_some_and(|v| {
             v.iter()
-                .any(|&(s, l)| i >= s as usize && i + 1 < (s + l) as usize)
+                .any(|&(s, l)| i >= s as usize && (i as u64) + 1 < u64::from(s) + u64::from(l))
         })
     }
 }

@@ -134,9 +134,9 @@ impl From<MemoryData> for Memory {
                 .into_iter()
                 .filter(|(c, spans)| {
                     chains.by_id.get(c).is_some_and(|c| {
-                        spans
-                            .iter()
-                            .all(|&(s, l)| l > 1 && (s + l) as usize <= c.members.len())
+                        spans.iter().all(|&(s, l)| {
+                            l > 1 && u64::from(s) + u64::from(l) <= c.members.len() as u64
+                        })
                     })
                 })
                 .collect(),
