@@ -935,7 +935,7 @@ impl Memory {
                     st.hab_n += 1;
                     st.hab_sum += t;
                 } else if acts > 2 {
-                    st.hab_sum = st.hab_sum + t - old_last;
+                    st.hab_sum = (st.hab_sum + t).saturating_sub(old_last);
                 }
             } else if st.recent.last() != Some(&t) {
                 st.recent.push(t);
