@@ -926,7 +926,7 @@ impl Memory {
             if run.1 == t {
                 continue;
             }
-            run.0 += 1;
+            run.0 = run.0.saturating_add(1);
             let (acts, old_last) = (run.0, run.1);
             run.1 = t;
             let st = self.stats.entry(k).or_default();
