@@ -156,14 +156,14 @@ pub fn similarity(
     if rho.sensor != zeta.sensor || rho.props.is_empty() {
         return 0.0;
     }
-    let sim = |k: &String| -> f64 {
-        match (rho.props.get(k), zeta.props.get(k)) {
-            (Some(a), Some(b)) => m.prop_sim(&rho.sensor, k, a, b),
-            _ => 0.0,
-        }
-    };
     match location_weight {
         Some(w) => {
+            let sim = |k: &String| -> f64 {
+                match (rho.props.get(k), zeta.props.get(k)) {
+                    (Some(a), Some(b)) => m.prop_sim(&rho.sensor, k, a, b),
+                    _ => 0.0,
+                }
+            };
             let (loc, other): (Vec<&String>, Vec<&String>) =
                 rho.props.keys().partition(|k| location.contains(*k));
             let mean = |ks: &[&String]| -> Option<f64> {
@@ -180,7 +180,62 @@ pub fn similarity(
                 (None, None) => 0.0,
             }
         }
-        None => rho.props.keys().map(sim).sum::<f64>() / rho.props.len() as f64,
+        None => {
+            // Both maps are sorted by property: one walk pairs ρ's properties with ζ's (the
+            // same terms, summed in ρ's order, as a lookup per property would give).
+            let mut z = zeta.props.iter().peekable();
+            rho.props
+                .iter()
+                .map(|(k, a)| {
+                    while z.next_if(|(zk, _)| zk.as_str() < k.as_str()).is_some() {}
+                    match z.peek() {
+                        Some((zk, b)) if *zk == k => m.prop_sim(&rho.sensor, k, a, b),
+                        _ => 0.0,
+                    }
+                })
+                .sum::<f64>()
+                / rho.props.len() as f64
+        }
+    }
+}
+
+/// Action → (canonical position → novelty and habituation).
+type NovHabMemo = std::collections::HashMap<String, Vec<Option<(f64, f64)>>>;
+
+/// What one selection step computes once and every candidate reuses: which perceived
+/// observations are equal (their terms are then equal too), and the novelty and habituation
+/// of each perceived object for each action (eqs. 2–5 read only the memory, which does not
+/// change while a step scores). Pure memoisation: every value is the one computed afresh.
+#[derive(Default)]
+pub struct StepCache {
+    /// Position in the world state → the first position holding an equal observation.
+    canon: std::cell::OnceCell<Vec<u32>>,
+    /// Action → (first position → novelty and habituation).
+    nov_hab: std::cell::RefCell<NovHabMemo>,
+}
+
+impl StepCache {
+    /// The canonical position of `o` in `ws` if `o` is one of its observations.
+    fn canonical(&self, ws: &[Observation], o: &Observation) -> Option<usize> {
+        let size = std::mem::size_of::<Observation>();
+        let base = ws.as_ptr() as usize;
+        let at = o as *const Observation as usize;
+        if size == 0
+            || at < base
+            || at >= base + std::mem::size_of_val(ws)
+            || !(at - base).is_multiple_of(size)
+        {
+            return None;
+        }
+        let canon = self.canon.get_or_init(|| {
+            let mut first: std::collections::HashMap<&Observation, u32> =
+                std::collections::HashMap::with_capacity(ws.len());
+            ws.iter()
+                .enumerate()
+                .map(|(i, o)| *first.entry(o).or_insert(i as u32))
+                .collect()
+        });
+        canon.get((at - base) / size).map(|&c| c as usize)
     }
 }
 
@@ -193,11 +248,29 @@ pub struct Ctx<'a> {
     pub ws: &'a [Observation],
     /// `T_c`: the current time step (1 for the first execution).
     pub now: u64,
+    /// Work shared by the candidates of this step (build a fresh one per step).
+    pub cache: StepCache,
 }
 
 /// Novelty and habituation of one perceived object for a schema with this action (eqs. 2–5),
 /// counted as `readings.keys` says, averaged over the keys (`feature`: over its properties).
 fn novelty_habituation(ctx: &Ctx<'_>, rho: &Observation, action: &str) -> (f64, f64) {
+    let Some(c) = ctx.cache.canonical(ctx.ws, rho) else {
+        return novelty_habituation_of(ctx, rho, action);
+    };
+    if let Some(Some(v)) = ctx.cache.nov_hab.borrow().get(action).map(|v| v[c]) {
+        return v;
+    }
+    let v = novelty_habituation_of(ctx, rho, action);
+    let mut memo = ctx.cache.nov_hab.borrow_mut();
+    let per = memo
+        .entry(action.to_string())
+        .or_insert_with(|| vec![None; ctx.ws.len()]);
+    per[c] = Some(v);
+    v
+}
+
+fn novelty_habituation_of(ctx: &Ctx<'_>, rho: &Observation, action: &str) -> (f64, f64) {
     let mem = ctx.memory;
     let r = ctx.readings;
     let keys = mem.stat_keys(rho, action);
@@ -244,16 +317,23 @@ pub(crate) fn object_part(
         .collect();
     let (mut ss, mut sn, mut sh) = (0.0, 0.0, 0.0);
     let mut phis = Vec::with_capacity(objects.len());
-    for rho in objects {
-        let sim = post
-            .iter()
+    let sim_of = |rho: &Observation| {
+        post.iter()
             .map(|z| match r.similarity {
                 Similarity::Eq1 => similarity(ctx.matcher, rho, z, &mem.location_props, None),
                 Similarity::Authors => {
                     similarity_authors(ctx.matcher, rho, z, &mem.location_props, has_location_args)
                 }
             })
-            .fold(0.0, f64::max);
+            .fold(0.0, f64::max)
+    };
+    // Equal perceived objects have equal similarity: computed once per kind of object.
+    let mut sims: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
+    for rho in objects {
+        let sim = match ctx.cache.canonical(ctx.ws, rho) {
+            Some(c) if objects.len() > 4 => *sims.entry(c).or_insert_with(|| sim_of(rho)),
+            _ => sim_of(rho),
+        };
         let (nov, hab) = novelty_habituation(ctx, rho, &s.action.name);
         phis.push(w.similarity * sim + w.novelty * (nov - hab));
         ss += sim;
@@ -646,6 +726,7 @@ mod tests {
             matcher: &m,
             ws: &[],
             now: 3,
+            cache: StepCache::default(),
         };
         let chain = Chain {
             id: crate::agent::schema::ChainId(0),
@@ -675,6 +756,7 @@ mod tests {
         // Authors: the final postconditions not present now (2 of 2) + links 0 → 2 / 4 = 0.5
         let ctx = Ctx {
             readings: Readings::AUTHORS,
+            cache: StepCache::default(),
             ..ctx
         };
         close(
@@ -720,6 +802,7 @@ mod tests {
             matcher: &m,
             ws: &ws,
             now: 1,
+            cache: StepCache::default(),
         };
         let first = score_schema(&ctx, &mk(&cube), &Binding::default(), &[&cube], false);
         let second = score_schema(&ctx, &mk(&ball), &Binding::default(), &[&cube], false);

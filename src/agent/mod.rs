@@ -18,7 +18,8 @@ pub mod plan;
 mod reference;
 pub mod schema;
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::cell::RefCell;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use serde::Serialize;
 
@@ -125,11 +126,18 @@ struct Scored {
     len: usize,
 }
 
+/// Objects by the values of some properties: values → positions in the scene, ascending.
+type Places = HashMap<Vec<Value>, Vec<usize>>;
+
 /// The objects of a world state and where the body is, for aiming actions.
 struct Scene<'a> {
     objects: Vec<&'a Observation>,
     observed: BTreeSet<&'a str>,
     body_at: BTreeMap<String, Value>,
+    /// Without a numeric tolerance ≅ is equality, so the objects at a place can be looked
+    /// up: by the properties asked for, their values → the objects' positions, ascending
+    /// (built on first use in the step).
+    by_place: RefCell<HashMap<Vec<String>, Places>>,
 }
 
 /// Two excitations closer than this are equal (winner-takes-all ties, Alg. 1 line 42).
@@ -283,6 +291,7 @@ impl Agent {
             matcher: &self.matcher,
             ws,
             now,
+            cache: Default::default(),
         };
         // Candidates are object–action pairs: a schema whose action is aimed at no object is
         // left out, unless no schema is aimed at any (docs/model.md).
@@ -499,6 +508,7 @@ impl Agent {
             objects,
             observed,
             body_at,
+            by_place: RefCell::default(),
         }
     }
 
@@ -517,6 +527,30 @@ impl Agent {
         }
         if want.is_empty() {
             return (scene.objects.clone(), located);
+        }
+        if !self.matcher.tolerant() {
+            // Exactly the objects the filter below keeps, in the same order.
+            let mut by_place = scene.by_place.borrow_mut();
+            let keys: Vec<String> = want.keys().map(|k| k.to_string()).collect();
+            let places = match by_place.get(&keys) {
+                Some(p) => p,
+                None => {
+                    let mut places: Places = HashMap::new();
+                    for (i, o) in scene.objects.iter().enumerate() {
+                        let vals: Option<Vec<Value>> =
+                            keys.iter().map(|k| o.props.get(k).cloned()).collect();
+                        if let Some(vals) = vals {
+                            places.entry(vals).or_default().push(i);
+                        }
+                    }
+                    by_place.entry(keys).or_insert(places)
+                }
+            };
+            let vals: Vec<Value> = want.values().map(|v| (*v).clone()).collect();
+            let t = places.get(&vals).map_or_else(Vec::new, |ix| {
+                ix.iter().map(|&i| scene.objects[i]).collect()
+            });
+            return (t, located);
         }
         let t: Vec<&Observation> = scene
             .objects

@@ -51,6 +51,7 @@ impl Agent {
             matcher: &self.matcher,
             ws,
             now,
+            cache: Default::default(),
         };
         for (p, cid) in paths.iter().zip(ids) {
             let c = self.memory.chain(cid);

@@ -312,17 +312,31 @@ impl Chain {
 #[derive(Clone, Debug, Default)]
 pub struct Matcher {
     ranges: BTreeMap<(String, String), (f64, f64)>,
+    /// The same ranges by sensor, then property: looked up on the hot path (eq. 1) without
+    /// building a key.
+    by_sensor: BTreeMap<String, BTreeMap<String, (f64, f64)>>,
     tolerance: f64,
 }
 
 impl Matcher {
     pub fn new(spec: &BodySpec, tolerance: f64) -> Matcher {
-        let ranges = spec
+        let ranges: BTreeMap<(String, String), (f64, f64)> = spec
             .ranges
             .iter()
             .map(|r| ((r.sensor.clone(), r.prop.clone()), (r.min, r.max)))
             .collect();
-        Matcher { ranges, tolerance }
+        let mut by_sensor: BTreeMap<String, BTreeMap<String, (f64, f64)>> = BTreeMap::new();
+        for ((sensor, prop), r) in &ranges {
+            by_sensor
+                .entry(sensor.clone())
+                .or_default()
+                .insert(prop.clone(), *r);
+        }
+        Matcher {
+            ranges,
+            by_sensor,
+            tolerance,
+        }
     }
 
     /// Whether two matchers decide ≅ alike (then indexes built with one serve the other).
@@ -336,9 +350,7 @@ impl Matcher {
     }
 
     pub fn range(&self, sensor: &str, prop: &str) -> Option<(f64, f64)> {
-        self.ranges
-            .get(&(sensor.to_string(), prop.to_string()))
-            .copied()
+        self.by_sensor.get(sensor)?.get(prop).copied()
     }
 
     /// Whether the values count as the same (≅): equal, or numbers within the tolerance.
