@@ -392,11 +392,6 @@ fn concrete(pats: &[Pattern]) -> Vec<Observation> {
         .collect()
 }
 
-/// Patterns of `a` that no pattern of `b` equals.
-fn missing(a: &[Observation], b: &[Observation]) -> usize {
-    a.iter().filter(|o| !b.contains(o)).count()
-}
-
 /// What a chain's excitation needs of its members that does not change from step to step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ChainStatics {
@@ -419,16 +414,25 @@ impl std::ops::Add for ChainStatics {
 
 impl ChainStatics {
     pub fn of(members: &[&Schema]) -> ChainStatics {
-        let pres: Vec<Vec<Observation>> = members.iter().map(|s| concrete(&s.pre)).collect();
-        let posts: Vec<Vec<Observation>> = members.iter().map(|s| concrete(&s.post)).collect();
         let mut st = ChainStatics::default();
-        for i in 0..members.len().saturating_sub(1) {
-            st.paper_diff +=
-                (missing(&posts[i + 1], &pres[i]) + missing(&pres[i], &posts[i + 1])) as u32;
-            st.authors_links += missing(&pres[i], &posts[i + 1]) as u32;
+        for w in members.windows(2) {
+            let (pre, post) = (&w[0].pre, &w[1].post);
+            st.paper_diff += (missing_concrete(post, pre) + missing_concrete(pre, post)) as u32;
+            st.authors_links += missing_concrete(pre, post) as u32;
         }
         st
     }
+}
+
+/// Concrete patterns of `a` that no concrete pattern of `b` equals (the observations they
+/// stand for), without building them: a pattern
+/// with a variable has no observation under the empty binding, and two concrete patterns are
+/// equal exactly when their observations are.
+fn missing_concrete(a: &[Pattern], b: &[Pattern]) -> usize {
+    a.iter()
+        .filter(|p| p.is_concrete())
+        .filter(|p| !b.iter().any(|q| q.is_concrete() && q == *p))
+        .count()
 }
 
 /// A chain's recency: eq. 7's form, or one that recovers with the steps since its last run.

@@ -183,7 +183,7 @@ pub(crate) struct Index {
     /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions,
     /// weighted with the link's share of a chain's `Diff`, so chain bookkeeping is a sum.
     pub(crate) graph: DiGraph<SchemaId, ChainStatics>,
-    pub(crate) chain_by_members: BTreeMap<Vec<SchemaId>, ChainId>,
+    pub(crate) chain_by_members: HashMap<Vec<SchemaId>, ChainId>,
     /// Concrete non-bootstrap schemas by (action name, shape), for generalisation.
     pub(crate) by_shape: BTreeMap<String, Vec<SchemaId>>,
     /// Generalised schemas by shape, so the same generalisation is formed once.
