@@ -156,14 +156,14 @@ pub fn similarity(
     if rho.sensor != zeta.sensor || rho.props.is_empty() {
         return 0.0;
     }
-    let sim = |k: &String| -> f64 {
-        match (rho.props.get(k), zeta.props.get(k)) {
-            (Some(a), Some(b)) => m.prop_sim(&rho.sensor, k, a, b),
-            _ => 0.0,
-        }
-    };
     match location_weight {
         Some(w) => {
+            let sim = |k: &String| -> f64 {
+                match (rho.props.get(k), zeta.props.get(k)) {
+                    (Some(a), Some(b)) => m.prop_sim(&rho.sensor, k, a, b),
+                    _ => 0.0,
+                }
+            };
             let (loc, other): (Vec<&String>, Vec<&String>) =
                 rho.props.keys().partition(|k| location.contains(*k));
             let mean = |ks: &[&String]| -> Option<f64> {
@@ -180,7 +180,62 @@ pub fn similarity(
                 (None, None) => 0.0,
             }
         }
-        None => rho.props.keys().map(sim).sum::<f64>() / rho.props.len() as f64,
+        None => {
+            // Both maps are sorted by property: one walk pairs ρ's properties with ζ's (the
+            // same terms, summed in ρ's order, as a lookup per property would give).
+            let mut z = zeta.props.iter().peekable();
+            rho.props
+                .iter()
+                .map(|(k, a)| {
+                    while z.next_if(|(zk, _)| zk.as_str() < k.as_str()).is_some() {}
+                    match z.peek() {
+                        Some((zk, b)) if *zk == k => m.prop_sim(&rho.sensor, k, a, b),
+                        _ => 0.0,
+                    }
+                })
+                .sum::<f64>()
+                / rho.props.len() as f64
+        }
+    }
+}
+
+/// Action → (canonical position → novelty and habituation).
+type NovHabMemo = std::collections::HashMap<String, Vec<Option<(f64, f64)>>>;
+
+/// What one selection step computes once and every candidate reuses: which perceived
+/// observations are equal (their terms are then equal too), and the novelty and habituation
+/// of each perceived object for each action (eqs. 2–5 read only the memory, which does not
+/// change while a step scores). Pure memoisation: every value is the one computed afresh.
+#[derive(Default)]
+pub struct StepCache {
+    /// Position in the world state → the first position holding an equal observation.
+    canon: std::cell::OnceCell<Vec<u32>>,
+    /// Action → (first position → novelty and habituation).
+    nov_hab: std::cell::RefCell<NovHabMemo>,
+}
+
+impl StepCache {
+    /// The canonical position of `o` in `ws` if `o` is one of its observations.
+    fn canonical(&self, ws: &[Observation], o: &Observation) -> Option<usize> {
+        let size = std::mem::size_of::<Observation>();
+        let base = ws.as_ptr() as usize;
+        let at = o as *const Observation as usize;
+        if size == 0
+            || at < base
+            || at >= base + std::mem::size_of_val(ws)
+            || !(at - base).is_multiple_of(size)
+        {
+            return None;
+        }
+        let canon = self.canon.get_or_init(|| {
+            let mut first: std::collections::HashMap<&Observation, u32> =
+                std::collections::HashMap::with_capacity(ws.len());
+            ws.iter()
+                .enumerate()
+                .map(|(i, o)| *first.entry(o).or_insert(i as u32))
+                .collect()
+        });
+        canon.get((at - base) / size).map(|&c| c as usize)
     }
 }
 
@@ -193,11 +248,29 @@ pub struct Ctx<'a> {
     pub ws: &'a [Observation],
     /// `T_c`: the current time step (1 for the first execution).
     pub now: u64,
+    /// Work shared by the candidates of this step (build a fresh one per step).
+    pub cache: StepCache,
 }
 
 /// Novelty and habituation of one perceived object for a schema with this action (eqs. 2–5),
 /// counted as `readings.keys` says, averaged over the keys (`feature`: over its properties).
 fn novelty_habituation(ctx: &Ctx<'_>, rho: &Observation, action: &str) -> (f64, f64) {
+    let Some(c) = ctx.cache.canonical(ctx.ws, rho) else {
+        return novelty_habituation_of(ctx, rho, action);
+    };
+    if let Some(Some(v)) = ctx.cache.nov_hab.borrow().get(action).map(|v| v[c]) {
+        return v;
+    }
+    let v = novelty_habituation_of(ctx, rho, action);
+    let mut memo = ctx.cache.nov_hab.borrow_mut();
+    let per = memo
+        .entry(action.to_string())
+        .or_insert_with(|| vec![None; ctx.ws.len()]);
+    per[c] = Some(v);
+    v
+}
+
+fn novelty_habituation_of(ctx: &Ctx<'_>, rho: &Observation, action: &str) -> (f64, f64) {
     let mem = ctx.memory;
     let r = ctx.readings;
     let keys = mem.stat_keys(rho, action);
@@ -244,16 +317,23 @@ pub(crate) fn object_part(
         .collect();
     let (mut ss, mut sn, mut sh) = (0.0, 0.0, 0.0);
     let mut phis = Vec::with_capacity(objects.len());
-    for rho in objects {
-        let sim = post
-            .iter()
+    let sim_of = |rho: &Observation| {
+        post.iter()
             .map(|z| match r.similarity {
                 Similarity::Eq1 => similarity(ctx.matcher, rho, z, &mem.location_props, None),
                 Similarity::Authors => {
                     similarity_authors(ctx.matcher, rho, z, &mem.location_props, has_location_args)
                 }
             })
-            .fold(0.0, f64::max);
+            .fold(0.0, f64::max)
+    };
+    // Equal perceived objects have equal similarity: computed once per kind of object.
+    let mut sims: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
+    for rho in objects {
+        let sim = match ctx.cache.canonical(ctx.ws, rho) {
+            Some(c) if objects.len() > 4 => *sims.entry(c).or_insert_with(|| sim_of(rho)),
+            _ => sim_of(rho),
+        };
         let (nov, hab) = novelty_habituation(ctx, rho, &s.action.name);
         phis.push(w.similarity * sim + w.novelty * (nov - hab));
         ss += sim;
@@ -312,11 +392,6 @@ fn concrete(pats: &[Pattern]) -> Vec<Observation> {
         .collect()
 }
 
-/// Patterns of `a` that no pattern of `b` equals.
-fn missing(a: &[Observation], b: &[Observation]) -> usize {
-    a.iter().filter(|o| !b.contains(o)).count()
-}
-
 /// What a chain's excitation needs of its members that does not change from step to step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ChainStatics {
@@ -339,16 +414,25 @@ impl std::ops::Add for ChainStatics {
 
 impl ChainStatics {
     pub fn of(members: &[&Schema]) -> ChainStatics {
-        let pres: Vec<Vec<Observation>> = members.iter().map(|s| concrete(&s.pre)).collect();
-        let posts: Vec<Vec<Observation>> = members.iter().map(|s| concrete(&s.post)).collect();
         let mut st = ChainStatics::default();
-        for i in 0..members.len().saturating_sub(1) {
-            st.paper_diff +=
-                (missing(&posts[i + 1], &pres[i]) + missing(&pres[i], &posts[i + 1])) as u32;
-            st.authors_links += missing(&pres[i], &posts[i + 1]) as u32;
+        for w in members.windows(2) {
+            let (pre, post) = (&w[0].pre, &w[1].post);
+            st.paper_diff += (missing_concrete(post, pre) + missing_concrete(pre, post)) as u32;
+            st.authors_links += missing_concrete(pre, post) as u32;
         }
         st
     }
+}
+
+/// Concrete patterns of `a` that no concrete pattern of `b` equals (the observations they
+/// stand for), without building them: a pattern
+/// with a variable has no observation under the empty binding, and two concrete patterns are
+/// equal exactly when their observations are.
+fn missing_concrete(a: &[Pattern], b: &[Pattern]) -> usize {
+    a.iter()
+        .filter(|p| p.is_concrete())
+        .filter(|p| !b.iter().any(|q| q.is_concrete() && q == *p))
+        .count()
 }
 
 /// A chain's recency: eq. 7's form, or one that recovers with the steps since its last run.
@@ -646,6 +730,7 @@ mod tests {
             matcher: &m,
             ws: &[],
             now: 3,
+            cache: StepCache::default(),
         };
         let chain = Chain {
             id: crate::agent::schema::ChainId(0),
@@ -675,6 +760,7 @@ mod tests {
         // Authors: the final postconditions not present now (2 of 2) + links 0 → 2 / 4 = 0.5
         let ctx = Ctx {
             readings: Readings::AUTHORS,
+            cache: StepCache::default(),
             ..ctx
         };
         close(
@@ -720,6 +806,7 @@ mod tests {
             matcher: &m,
             ws: &ws,
             now: 1,
+            cache: StepCache::default(),
         };
         let first = score_schema(&ctx, &mk(&cube), &Binding::default(), &[&cube], false);
         let second = score_schema(&ctx, &mk(&ball), &Binding::default(), &[&cube], false);
