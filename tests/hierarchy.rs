@@ -122,5 +122,8 @@ fn a_hand_edited_memory_with_bad_ranges_and_successions_loads() {
     assert!(!steps.is_empty());
     // The bad ranges are dropped, not kept.
     let kept = again["programs"].as_array().cloned().unwrap_or_default();
-    assert!(kept.iter().all(|e| e[0] != 999_999 && e[1][0][0] != 4_294_967_295u64));
+    assert!(
+        kept.iter()
+            .all(|e| e[0] != 999_999 && e[1][0][0] != 4_294_967_295u64)
+    );
 }
