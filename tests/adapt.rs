@@ -4,25 +4,14 @@
 
 mod common;
 
-use std::process::Command;
-
 use dps::agent::Agent;
 use dps::agent::adapt::AdaptRule;
 use dps::body::Body;
 use serde_json::Value;
 
-fn dps(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+#[path = "support/cli.rs"]
+mod support_cli;
+use support_cli::dps;
 
 fn tmp(name: &str) -> String {
     let dir = std::env::temp_dir().join(format!("dps-adapt-{}", std::process::id()));

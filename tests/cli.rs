@@ -1,25 +1,8 @@
 //! `dps` as a user runs it: exit codes, files written, memories resumed.
 
-use std::process::Command;
-
-fn dps(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("dps-cli-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(&dir);
-    dir.join(name)
-}
+#[path = "support/cli.rs"]
+mod support_cli;
+use support_cli::{dps, tmp};
 
 #[test]
 fn run_writes_a_trace_that_pandas_can_read() {

@@ -1,22 +1,11 @@
 //! `dps eval` as a user runs it: one JSON line per world with consistent counts, folders and
 //! files as arguments, usage errors for bad options.
 
-use std::process::Command;
-
 use serde_json::Value;
 
-fn dps(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+#[path = "support/cli.rs"]
+mod support_cli;
+use support_cli::dps;
 
 fn lines(out: &str) -> Vec<Value> {
     out.lines()

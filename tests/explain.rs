@@ -1,26 +1,9 @@
 //! `dps explain TRACE --step N`: every candidate's terms and, in words, why the winner won;
 //! the trace header it reads (format version 2, docs/trace.md) and its diagnostics.
 
-use std::process::Command;
-
-fn dps(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("dps-explain-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(&dir);
-    dir.join(name)
-}
+#[path = "support/cli.rs"]
+mod support_cli;
+use support_cli::{dps, tmp};
 
 /// Experiment 2 under the paper preset, seed 1, traced (and its memory saved).
 fn exp2_trace(name: &str) -> (std::path::PathBuf, std::path::PathBuf) {

@@ -1,8 +1,6 @@
 //! Goals and plans (issue 13): `dps plan`, goal stages, replanning, and the diagnostic when
 //! nothing learned reaches the goal.
 
-use std::process::Command;
-
 use dps::agent::Agent;
 use dps::agent::plan::NoPlan;
 use dps::body::{Body, Observation};
@@ -11,24 +9,9 @@ use dps::experiment::run::RunOptions;
 use dps::model::StageOp;
 use dps::world::World;
 
-fn dps(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("dps-plan-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(&dir);
-    dir.join(name)
-}
+#[path = "support/cli.rs"]
+mod support_cli;
+use support_cli::{dps, tmp};
 
 /// Experiment 2 learned with seed 1, saved as a memory file.
 fn learned_exp2(name: &str) -> std::path::PathBuf {

@@ -1,20 +1,9 @@
 //! The readings of the paper as switches: `--set`, `model { }`, the presets, and random
 //! tie-breaking (different infants from one weight setting, one seed one trace).
 
-use std::process::Command;
-
-fn dps(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+#[path = "support/cli.rs"]
+mod support_cli;
+use support_cli::dps;
 
 fn trace(args: &[&str], name: &str) -> String {
     let dir = std::env::temp_dir().join(format!("dps-readings-{}", std::process::id()));

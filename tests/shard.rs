@@ -2,22 +2,11 @@
 //! give what the unsharded run prints (an evaluation's wall times aside); bad shards are
 //! refused with a usage error or a diagnostic.
 
-use std::process::Command;
-
 use serde_json::Value;
 
-fn dps(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dps"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run dps: {e}"));
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+#[path = "support/cli.rs"]
+mod support_cli;
+use support_cli::dps;
 
 fn ok(args: &[&str]) -> String {
     let (code, out, err) = dps(args);

@@ -17,29 +17,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::config::Weights;
+use super::config::{Weights, switch};
 
-/// Declares a word users write, with its names (`decay`, `grow`).
-macro_rules! words {
-    ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
-        $(#[$doc])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-        #[serde(rename_all = "lowercase")]
-        pub enum $name { $($(#[$vdoc])* $variant),+ }
-        impl $name {
-            /// The names users write, in declaration order.
-            pub const NAMES: &'static [&'static str] = &[$($text),+];
-            pub fn from_name(s: &str) -> Option<Self> {
-                match s { $($text => Some($name::$variant),)+ _ => None }
-            }
-            pub fn name(self) -> &'static str {
-                match self { $($name::$variant => $text),+ }
-            }
-        }
-    };
-}
-
-words! {
+switch! {
     /// Which of ω1..ω4 a rule moves (its partner follows).
     WeightName {
         /// ω1 (eq. 6).
@@ -53,7 +33,7 @@ words! {
     }
 }
 
-words! {
+switch! {
     /// Which way a rule moves its weight.
     Direction {
         /// Down, never up.
@@ -63,7 +43,7 @@ words! {
     }
 }
 
-words! {
+switch! {
     /// Which executions a rule counts (`per success`).
     Event {
         /// Every execution (the default): familiarity with the world.
@@ -75,7 +55,7 @@ words! {
     }
 }
 
-words! {
+switch! {
     /// How a rule approaches its limit.
     Approach {
         /// A fixed step per counted execution, stopping at the limit.

@@ -98,6 +98,9 @@ macro_rules! switch {
     };
 }
 
+/// The same declaration for the words of `adapt` rules (`agent/adapt.rs`).
+pub(crate) use switch;
+
 switch! {
     /// Eq. 1: how a perceived object is compared with a schema's objects.
     Similarity {

@@ -62,6 +62,27 @@ pub struct Stat {
     pub recent: Vec<u64>,
 }
 
+impl Stat {
+    /// A schema containing this perception ran at step `t`, for the `acts`-th time (its run
+    /// before was at `old_last`): eq. 4 counts it once it has run twice, with its last run
+    /// time (`eq4`); `recent3` keeps the last three steps.
+    fn habituate(&mut self, eq4: bool, acts: u32, old_last: u64, t: u64) {
+        if eq4 {
+            if acts == 2 {
+                self.hab_n += 1;
+                self.hab_sum += t;
+            } else if acts > 2 {
+                self.hab_sum = (self.hab_sum + t).saturating_sub(old_last);
+            }
+        } else if self.recent.last() != Some(&t) {
+            self.recent.push(t);
+            if self.recent.len() > 3 {
+                self.recent.remove(0);
+            }
+        }
+    }
+}
+
 /// Everything the agent has learned; serialise it to resume a run.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(from = "MemoryData")]
@@ -418,9 +439,11 @@ impl Memory {
     /// The schema with this action and conditions, if it is already stored, or a generalised
     /// schema of its shape that covers it.
     pub(crate) fn find(&self, s: &Schema) -> Option<SchemaId> {
-        if let Some(id) = self.same_content(s) {
-            return Some(id);
-        }
+        self.same_content(s).or_else(|| self.covering(s))
+    }
+
+    /// The generalised schema of `s`'s shape, if it covers `s`.
+    pub(crate) fn covering(&self, s: &Schema) -> Option<SchemaId> {
         let g = self
             .index
             .general_by_shape
@@ -513,7 +536,6 @@ impl Memory {
         if s.generalised {
             return;
         }
-        let matcher = &self.matcher;
         // Out-edges: schemas whose preconditions this one's postconditions entail.
         let post_obs: Vec<Observation> = s
             .post
@@ -528,10 +550,7 @@ impl Memory {
                     continue;
                 }
                 // A link needs the next schema to change something from here.
-                if matcher.satisfied(&ts.pre, &post_obs, &Default::default())
-                    && !matcher.satisfied(&ts.post, &post_obs, &Default::default())
-                    && self.linkable(s, ts)
-                {
+                if self.leads_to(&post_obs, ts) && self.linkable(s, ts) {
                     outs.push(t);
                 }
             }
@@ -559,10 +578,7 @@ impl Memory {
                     .iter()
                     .filter_map(|p| p.instantiate(&Default::default()))
                     .collect();
-                if matcher.satisfied(&s.pre, &obs, &Default::default())
-                    && !matcher.satisfied(&s.post, &obs, &Default::default())
-                    && self.linkable(ss, s)
-                {
+                if self.leads_to(&obs, s) && self.linkable(ss, s) {
                     ins.push(src);
                 }
             }
@@ -581,6 +597,13 @@ impl Memory {
                 .graph
                 .add_edge(NodeIndex::new(src as usize), me, w);
         }
+    }
+
+    /// Section 2.2's link condition on the state after a schema: `t`'s preconditions hold there
+    /// and `t` would still change something.
+    fn leads_to(&self, post: &[Observation], t: &Schema) -> bool {
+        let none = Binding::default();
+        self.matcher.satisfied(&t.pre, post, &none) && !self.matcher.satisfied(&t.post, post, &none)
     }
 
     /// The `links` reading's extra condition on an edge `s → t` (entailment is checked by the
@@ -608,10 +631,7 @@ impl Memory {
             .iter()
             .filter_map(|p| p.instantiate(&Default::default()))
             .collect();
-        let none = Binding::default();
-        if self.matcher.satisfied(&t.pre, &post, &none)
-            && !self.matcher.satisfied(&t.post, &post, &none)
-        {
+        if self.leads_to(&post, t) {
             let w = ChainStatics::of(&[s, t]);
             self.index.graph.add_edge(
                 NodeIndex::new(a.0 as usize),
@@ -929,20 +949,10 @@ impl Memory {
             run.0 = run.0.saturating_add(1);
             let (acts, old_last) = (run.0, run.1);
             run.1 = t;
-            let st = self.stats.entry(k).or_default();
-            if eq4 {
-                if acts == 2 {
-                    st.hab_n += 1;
-                    st.hab_sum += t;
-                } else if acts > 2 {
-                    st.hab_sum = (st.hab_sum + t).saturating_sub(old_last);
-                }
-            } else if st.recent.last() != Some(&t) {
-                st.recent.push(t);
-                if st.recent.len() > 3 {
-                    st.recent.remove(0);
-                }
-            }
+            self.stats
+                .entry(k)
+                .or_default()
+                .habituate(eq4, acts, old_last, t);
         }
     }
 
@@ -974,20 +984,10 @@ impl Memory {
         }
         let eq4 = self.readings.habituation == Habituation::Eq4;
         for k in keys {
-            let st = self.stats.entry(k).or_default();
-            if eq4 {
-                if acts == 2 {
-                    st.hab_n += 1;
-                    st.hab_sum += t;
-                } else if acts > 2 {
-                    st.hab_sum = st.hab_sum + t - old_last;
-                }
-            } else if st.recent.last() != Some(&t) {
-                st.recent.push(t);
-                if st.recent.len() > 3 {
-                    st.recent.remove(0);
-                }
-            }
+            self.stats
+                .entry(k)
+                .or_default()
+                .habituate(eq4, acts, old_last, t);
         }
     }
 }

@@ -28,7 +28,7 @@ use serde::Serialize;
 
 use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
 pub use config::AgentConfig;
-use config::{Aim, ChainScore, Conditions, Failure, GeneralisedStats, Links, Ties};
+use config::{Aim, ChainDepth, ChainScore, Conditions, Failure, GeneralisedStats, Links, Ties};
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
@@ -915,8 +915,10 @@ impl Agent {
                 c.motor = false;
             }
         }
-        let motor_now = self.memory.get_chain(cid).is_some_and(|c| c.motor);
-        self.memory.note_program(cid, motor_now);
+        if self.config.readings.chain_depth == ChainDepth::Two {
+            let motor_now = self.memory.get_chain(cid).is_some_and(|c| c.motor);
+            self.memory.note_program(cid, motor_now);
+        }
         if !ok {
             let key = members
                 .iter()

@@ -57,13 +57,12 @@ impl Memory {
                 if s.bootstrap || s.generalised {
                     return m;
                 }
-                let key = super::memory::shape_key(s, &self.location_props);
-                match self.index.general_by_shape.get(&key) {
-                    Some(&g) if super::generalise::covers(self, self.schema(g), s) => {
+                match self.covering(s) {
+                    Some(g) => {
                         changed = true;
                         g
                     }
-                    _ => m,
+                    None => m,
                 }
             })
             .collect();

@@ -524,6 +524,30 @@ mod tests {
         assert_eq!(at("s6"), (COLUMN, ROW));
     }
 
+    /// Execution `n` of a run that only grasps.
+    fn grasp_step(
+        n: u32,
+        candidates: Vec<crate::experiment::trace::CandidateRecord>,
+        weights: Option<crate::experiment::trace::HeaderWeights>,
+    ) -> Record {
+        Record::Step(crate::experiment::trace::StepRecord {
+            stage: "play".into(),
+            step: n,
+            kind: "schema".into(),
+            id: "s0".into(),
+            actions: vec!["grasp".into()],
+            mode: "single".into(),
+            excitation: 1.0,
+            success: true,
+            learned: vec![],
+            weights,
+            members: vec![],
+            before: BTreeMap::new(),
+            world: BTreeMap::new(),
+            candidates,
+        })
+    }
+
     #[test]
     fn long_runs_keep_fewer_candidates_each() {
         let mut r = RunReport::default();
@@ -539,22 +563,7 @@ mod tests {
         };
         let steps = 6_000;
         for n in 1..=steps {
-            r.add(&Record::Step(crate::experiment::trace::StepRecord {
-                stage: "play".into(),
-                step: n,
-                kind: "schema".into(),
-                id: "s0".into(),
-                actions: vec!["grasp".into()],
-                mode: "single".into(),
-                excitation: 1.0,
-                success: true,
-                learned: vec![],
-                weights: None,
-                members: vec![],
-                before: BTreeMap::new(),
-                world: BTreeMap::new(),
-                candidates: (0..50).map(cand).collect(),
-            }));
+            r.add(&grasp_step(n, (0..50).map(cand).collect(), None));
         }
         let html = r.to_html("t", None);
         // 100,000 / 6,000 = 16 per execution (not the 40 a short run keeps).
@@ -567,32 +576,14 @@ mod tests {
     #[test]
     fn a_step_chosen_with_adapted_weights_carries_them() {
         let mut r = RunReport::default();
-        let step = |n: u32, weights| {
-            Record::Step(crate::experiment::trace::StepRecord {
-                stage: "play".into(),
-                step: n,
-                kind: "schema".into(),
-                id: "s0".into(),
-                actions: vec!["grasp".into()],
-                mode: "single".into(),
-                excitation: 1.0,
-                success: true,
-                learned: vec![],
-                weights,
-                members: vec![],
-                before: BTreeMap::new(),
-                world: BTreeMap::new(),
-                candidates: vec![],
-            })
-        };
         let w = crate::experiment::trace::HeaderWeights {
             similarity: 0.504,
             novelty: 0.496,
             object: 0.5,
             schema: 0.5,
         };
-        r.add(&step(1, None));
-        r.add(&step(2, Some(w)));
+        r.add(&grasp_step(1, vec![], None));
+        r.add(&grasp_step(2, vec![], Some(w)));
         let html = r.to_html("t", None);
         // The 16th field of a step: the weights in ten-thousandths, or null without rules.
         assert!(html.contains("[],null]"), "step 1 has no adapted weights");
