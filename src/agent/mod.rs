@@ -22,7 +22,7 @@ pub mod schema;
 mod transfer;
 
 use std::cell::RefCell;
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 
 use serde::Serialize;
 
@@ -972,8 +972,13 @@ impl Agent {
             })
             .cloned()
             .collect();
-        let appeared: Vec<&Observation> = after.iter().filter(|o| !before.contains(o)).collect();
-        let vanished: Vec<&Observation> = before.iter().filter(|o| !after.contains(o)).collect();
+        // Set lookups, not `contains` scans: a world of n objects costs n, not n² (issue 9).
+        let before_set: HashSet<&Observation> = before.iter().collect();
+        let after_set: HashSet<&Observation> = after.iter().collect();
+        let appeared: Vec<&Observation> =
+            after.iter().filter(|o| !before_set.contains(o)).collect();
+        let vanished: Vec<&Observation> =
+            before.iter().filter(|o| !after_set.contains(o)).collect();
         let unpredicted = appeared.iter().any(|o| {
             !s.post
                 .iter()
@@ -1007,7 +1012,7 @@ impl Agent {
                 .iter()
                 .filter_map(|p| p.instantiate(&Binding::default()))
                 .collect();
-            featured.extend(here.iter().filter(|o| after.contains(o)).cloned());
+            featured.extend(here.iter().filter(|o| after_set.contains(o)).cloned());
             self.memory.record_bound_run(id, &here, now);
         }
         let mut learned = Vec::new();
@@ -1025,14 +1030,14 @@ impl Agent {
                 bootstrap: false,
                 sources: Vec::new(),
                 focus,
-                effects: effects(before, after),
+                effects: effects(&vanished, &appeared),
             };
             if self.memory.find(&new).is_none() {
                 featured.extend(
                     new.focus
                         .iter()
                         .filter_map(|p| p.instantiate(&Binding::default()))
-                        .filter(|o| after.contains(o)),
+                        .filter(|o| after_set.contains(o)),
                 );
                 let nid = self.memory.add(new);
                 learned.push(nid);
@@ -1106,11 +1111,9 @@ impl Agent {
 /// What an action brought about: for each observation that appeared, the properties whose
 /// values are new (against the vanished observation of the same sensor that shares the most
 /// values with it: the same thing before); all of them when nothing of that sensor vanished.
-fn effects(before: &[Observation], after: &[Observation]) -> Vec<Pattern> {
-    let vanished: Vec<&Observation> = before.iter().filter(|o| !after.contains(o)).collect();
-    after
+fn effects(vanished: &[&Observation], appeared: &[&Observation]) -> Vec<Pattern> {
+    appeared
         .iter()
-        .filter(|o| !before.contains(o))
         .filter_map(|a| {
             let shared = |v: &Observation| {
                 a.props
