@@ -268,3 +268,40 @@ fn a_hand_edited_memory_cannot_break_ids() {
     let mut b = Agent::with_memory(cfg, g.spec().clone(), mem);
     b.step(&mut g).unwrap();
 }
+
+#[test]
+fn changed_conditions_keep_what_the_action_moved() {
+    // Holding the cube at (1, 3), reach 3 1 carries it to the hole. With `focus` the learned
+    // carrying reach's preconditions are the hand and the hole (what it is aimed at); with
+    // `changed` they also hold the cube as it was in the hand, since the reach moved it.
+    use dps::agent::config::{AgentConfig, Conditions};
+    for (conditions, keeps_cube) in [(Conditions::Focus, false), (Conditions::Changed, true)] {
+        let (mut g, cfg) = common::exp2();
+        g.hand = (1, 3);
+        g.act(&dps::body::ActionCall::new("grasp", vec![])).unwrap();
+        let reach = common::reach_bootstrap(5, 5)
+            .into_iter()
+            .find(|b| b.action.to_string() == "reach 3 1")
+            .unwrap();
+        let mut cfg = AgentConfig {
+            bootstrap: vec![reach],
+            ..cfg
+        };
+        cfg.readings.conditions = conditions;
+        let mut a = Agent::new(cfg, g.spec().clone());
+        let st = a.step(&mut g).unwrap();
+        assert_eq!(st.actions[0].to_string(), "reach 3 1");
+        let id: usize = st.learned[0].trim_start_matches('s').parse().unwrap();
+        let pre: Vec<String> = a.memory().schemas()[id]
+            .pre
+            .iter()
+            .map(|p| p.to_string())
+            .collect();
+        assert!(pre.iter().any(|p| p.contains("green")), "{pre:?}");
+        assert_eq!(
+            pre.iter().any(|p| p.contains("red")),
+            keeps_cube,
+            "{conditions:?}: {pre:?}"
+        );
+    }
+}

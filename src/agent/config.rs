@@ -238,8 +238,12 @@ switch! {
     Conditions {
         /// The whole world state before (pre) and after (post).
         World = "world",
-        /// The objects the action was aimed at, the objects it changed, and the body.
+        /// The objects the action was aimed at, and the body.
         Focus = "focus",
+        /// As `focus`, and the objects the action changed as they were before it (the cube a
+        /// carrying reach moved): "carry the cube to the hole" then requires the cube in the
+        /// hand, so a grasp of another toy does not link to it.
+        Changed = "changed",
     }
 }
 

@@ -1021,7 +1021,7 @@ impl Agent {
             let new = Schema {
                 id: SchemaId(0),
                 action: ActionTemplate::of(call),
-                pre: self.preconditions(call, before),
+                pre: self.preconditions(call, before, &vanished),
                 post: after.iter().map(Pattern::of).collect(),
                 activations: 0,
                 successes: 0,
@@ -1070,13 +1070,19 @@ impl Agent {
     /// whole world state (`conditions: world`) or the objects the action was aimed at and the
     /// body (`conditions: focus`), except the body properties the action's own arguments set
     /// (the hand position before `reach x y` is no condition of reaching; its grip is).
-    fn preconditions(&self, call: &ActionCall, before: &[Observation]) -> Vec<Pattern> {
+    /// `changed` are the observations of `before` the action changed (`conditions: changed`).
+    fn preconditions(
+        &self,
+        call: &ActionCall,
+        before: &[Observation],
+        changed: &[&Observation],
+    ) -> Vec<Pattern> {
         let set: BTreeSet<&String> = self
             .spec
             .action(&call.name)
             .map(|a| a.params.iter().map(|p| &p.name).collect())
             .unwrap_or_default();
-        let kept = self.kept(call, before);
+        let kept = self.kept(call, before, changed);
         before
             .iter()
             .filter(|o| kept.as_ref().is_none_or(|k| k.contains(o)))
@@ -1092,17 +1098,24 @@ impl Agent {
     }
 
     /// `conditions: focus`: the observations of a state a learned schema's preconditions keep
-    /// (the body and the objects the action is aimed at); `None` keeps the whole state. The
-    /// postconditions always keep the whole state after: they are what the next schema of a
-    /// chain is checked against.
-    fn kept<'a>(&self, call: &ActionCall, ws: &'a [Observation]) -> Option<Vec<&'a Observation>> {
-        if self.config.readings.conditions == Conditions::World {
+    /// (the body and the objects the action is aimed at; `changed` also those the action
+    /// changed); `None` keeps the whole state. The postconditions always keep the whole state
+    /// after: they are what the next schema of a chain is checked against.
+    fn kept<'a>(
+        &self,
+        call: &ActionCall,
+        ws: &'a [Observation],
+        changed: &[&Observation],
+    ) -> Option<Vec<&'a Observation>> {
+        let conditions = self.config.readings.conditions;
+        if conditions == Conditions::World {
             return None;
         }
         let (targets, _) = self.targets(call, ws);
+        let also_changed = conditions == Conditions::Changed;
         Some(
             ws.iter()
-                .filter(|o| o.body || targets.contains(o))
+                .filter(|o| o.body || targets.contains(o) || (also_changed && changed.contains(o)))
                 .collect(),
         )
     }
