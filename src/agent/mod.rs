@@ -113,6 +113,11 @@ pub struct Agent {
     /// `links: experienced`: the schema that describes what the last executed action did (the
     /// one learned from it, or the one that ran and succeeded); not saved.
     last_described: Option<SchemaId>,
+    /// The action call of every schema without preconditions, if the body can take it: it
+    /// never changes, and bootstrap reaches are most of the schemas (one per cell), so they are
+    /// not instantiated and checked again every step (issue 9). Filled by `cache_fixed_calls`;
+    /// a schema not yet in it is instantiated as before.
+    fixed_calls: FixedCalls,
 }
 
 /// A selectable thing in one step.
@@ -140,6 +145,13 @@ struct Scored {
 /// Objects by the values of some properties: values → positions in the scene, ascending.
 type Places = HashMap<Vec<Value>, Vec<usize>>;
 
+/// See `Agent::fixed_calls`: the calls by schema id, and how many schemas have been looked at.
+#[derive(Clone, Debug, Default)]
+struct FixedCalls {
+    calls: HashMap<SchemaId, Option<ActionCall>>,
+    scanned: usize,
+}
+
 /// The objects of a world state and where the body is, for aiming actions.
 struct Scene<'a> {
     objects: Vec<&'a Observation>,
@@ -148,7 +160,9 @@ struct Scene<'a> {
     /// Without a numeric tolerance ≅ is equality, so the objects at a place can be looked
     /// up: by the properties asked for, their values → the objects' positions, ascending
     /// (built on first use in the step).
-    by_place: RefCell<HashMap<Vec<String>, Places>>,
+    /// Keyed by the property names, in order; a step asks for one or two sets of names, so
+    /// a list is searched without building a key.
+    by_place: RefCell<Vec<(Vec<String>, Places)>>,
 }
 
 /// Two excitations closer than this are equal (winner-takes-all ties, Alg. 1 line 42).
@@ -208,6 +222,7 @@ impl Agent {
             memory,
             failed_actions,
             last_described: None,
+            fixed_calls: FixedCalls::default(),
         };
         if agent.memory.schemas.is_empty() {
             for b in agent.config.bootstrap.clone() {
@@ -312,6 +327,7 @@ impl Agent {
     /// Score every applicable schema and every chain starting from one (Alg. 1 and 2).
     fn score_all(&mut self, ws: &[Observation], now: u64) -> Vec<Scored> {
         let mut out = Vec::new();
+        self.cache_fixed_calls();
         let applicable = self.applicable(ws);
         // Chains first (this registers new ones in memory), then score everything.
         let mut chain_ids = self.find_chains(&applicable, now);
@@ -539,6 +555,12 @@ impl Agent {
     fn applicable(&self, ws: &[Observation]) -> Vec<(SchemaId, Binding, ActionCall)> {
         let mut out = Vec::new();
         for sid in self.memory.candidates_for(ws, true) {
+            if let Some(call) = self.fixed_calls.calls.get(&SchemaId(sid)) {
+                if let Some(call) = call {
+                    out.push((SchemaId(sid), Binding::default(), call.clone()));
+                }
+                continue;
+            }
             let s = self.memory.schema(SchemaId(sid));
             let limit = if s.generalised { 64 } else { 1 };
             for b in self.matcher.bindings(&s.pre, ws, limit) {
@@ -550,6 +572,21 @@ impl Agent {
             }
         }
         out
+    }
+
+    /// Brings `fixed_calls` up to date with the schemas learned since it was last called.
+    fn cache_fixed_calls(&mut self) {
+        let schemas = self.memory.schemas();
+        for s in &schemas[self.fixed_calls.scanned.min(schemas.len())..] {
+            if s.pre.is_empty() {
+                let call = s
+                    .action
+                    .instantiate(&Binding::default())
+                    .filter(|c| self.callable(c));
+                self.fixed_calls.calls.insert(s.id, call);
+            }
+        }
+        self.fixed_calls.scanned = schemas.len();
     }
 
     /// Whether the body declares this action with these argument types and ranges.
@@ -626,10 +663,13 @@ impl Agent {
         if !self.matcher.tolerant() {
             // Exactly the objects the filter below keeps, in the same order.
             let mut by_place = scene.by_place.borrow_mut();
-            let keys: Vec<String> = want.keys().map(|k| k.to_string()).collect();
-            let places = match by_place.get(&keys) {
-                Some(p) => p,
+            let at = match by_place
+                .iter()
+                .position(|(k, _)| k.iter().map(String::as_str).eq(want.keys().copied()))
+            {
+                Some(at) => at,
                 None => {
+                    let keys: Vec<String> = want.keys().map(|k| k.to_string()).collect();
                     let mut places: Places = HashMap::new();
                     for (i, o) in scene.objects.iter().enumerate() {
                         let vals: Option<Vec<Value>> =
@@ -638,9 +678,11 @@ impl Agent {
                             places.entry(vals).or_default().push(i);
                         }
                     }
-                    by_place.entry(keys).or_insert(places)
+                    by_place.push((keys, places));
+                    by_place.len() - 1
                 }
             };
+            let places = &by_place[at].1;
             let vals: Vec<Value> = want.values().map(|v| (*v).clone()).collect();
             let t = places.get(&vals).map_or_else(Vec::new, |ix| {
                 ix.iter().map(|&i| scene.objects[i]).collect()
