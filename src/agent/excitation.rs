@@ -309,16 +309,28 @@ pub(crate) fn object_part(
     let w = ctx.weights;
     let r = ctx.readings;
     let mem = ctx.memory;
-    let post: Vec<Observation> = s
-        .post
-        .iter()
-        .filter(|p| r.similarity == Similarity::Authors || !p.body)
-        .filter_map(|p| p.instantiate(binding))
-        .collect();
+    // Instantiated only if some object is not in the postconditions as it is (a learned
+    // schema's postconditions are the whole world: issue 9).
+    let post = std::cell::OnceCell::new();
+    let post = || -> &Vec<Observation> {
+        post.get_or_init(|| {
+            s.post
+                .iter()
+                .filter(|p| r.similarity == Similarity::Authors || !p.body)
+                .filter_map(|p| p.instantiate(binding))
+                .collect()
+        })
+    };
     let (mut ss, mut sn, mut sh) = (0.0, 0.0, 0.0);
     let mut phis = Vec::with_capacity(objects.len());
     let sim_of = |rho: &Observation| {
-        post.iter()
+        // An object the postconditions hold exactly is as similar as can be (eq. 1: every
+        // property the same, 1; the authors' form too): the maximum, without the scan.
+        if s.post.iter().any(|p| stands_for(p, rho)) {
+            return 1.0;
+        }
+        post()
+            .iter()
             .map(|z| match r.similarity {
                 Similarity::Eq1 => similarity(ctx.matcher, rho, z, &mem.location_props, None),
                 Similarity::Authors => {
@@ -346,6 +358,17 @@ pub(crate) fn object_part(
         ObjectTerm::MeanVariance => mean_plus_variance(&phis),
     };
     (object, ss / m, sn / m, sh / m)
+}
+
+/// Whether `p` is the concrete pattern of exactly `o` (the same sensor, properties and values).
+fn stands_for(p: &Pattern, o: &Observation) -> bool {
+    p.sensor == o.sensor
+        && p.body == o.body
+        && p.props.len() == o.props.len()
+        && p.props
+            .iter()
+            .zip(&o.props)
+            .all(|((k, t), (ok, v))| k == ok && matches!(t, super::schema::Term::Val(x) if x == v))
 }
 
 /// A schema's λ (eq. 7 or the authors' form).

@@ -145,6 +145,68 @@ struct Scored {
 /// Objects by the values of some properties: values → positions in the scene, ascending.
 type Places = HashMap<Vec<Value>, Vec<usize>>;
 
+/// The property values a world state shows, per sensor: a concrete pattern value no
+/// observation has rules a condition out without matching it (issue 9: a learned schema's
+/// postconditions are the whole world, and are checked against it for every candidate).
+struct Present<'a>(Option<HashSet<(&'a str, bool, &'a str, &'a Value)>>);
+
+impl<'a> Present<'a> {
+    /// Without a numeric tolerance ≅ compares values exactly, so a set lookup decides; with
+    /// one, nothing is ruled out here.
+    fn of(ws: &'a [Observation], m: &Matcher) -> Present<'a> {
+        if m.tolerant() {
+            return Present(None);
+        }
+        let set = ws
+            .iter()
+            .flat_map(|o| {
+                o.props
+                    .iter()
+                    .map(move |(k, v)| (o.sensor.as_str(), o.body, k.as_str(), v))
+            })
+            .collect();
+        Present(Some(set))
+    }
+
+    /// Whether some concrete value of `pats` is nowhere in the state (then they cannot all
+    /// match, under any binding).
+    fn rules_out(&self, pats: &[Pattern]) -> bool {
+        let Some(set) = &self.0 else { return false };
+        pats.iter().any(|p| {
+            p.props.iter().any(|(k, t)| match t {
+                schema::Term::Val(v) => !set.contains(&(p.sensor.as_str(), p.body, k.as_str(), v)),
+                schema::Term::Var { .. } => false,
+            })
+        })
+    }
+}
+
+/// Whether every pattern is concrete and equals a distinct observation of `ws`: then the
+/// patterns hold (≅) without searching for an assignment. A learned schema's postconditions
+/// are the whole world after it, so its success check is mostly this (issue 9). `false` says
+/// nothing: the caller then asks [`Matcher::satisfied`].
+fn holds_exactly(pats: &[Pattern], ws: &[Observation]) -> bool {
+    if pats.len() > ws.len() {
+        return false;
+    }
+    let mut left: HashMap<&Observation, usize> = HashMap::with_capacity(ws.len());
+    for o in ws {
+        *left.entry(o).or_default() += 1;
+    }
+    pats.iter().all(|p| {
+        let Some(o) = p.instantiate(&Binding::default()) else {
+            return false;
+        };
+        match left.get_mut(&o) {
+            Some(n) if *n > 0 => {
+                *n -= 1;
+                true
+            }
+            _ => false,
+        }
+    })
+}
+
 /// See `Agent::fixed_calls`: the calls by schema id, and how many schemas have been looked at.
 #[derive(Clone, Debug, Default)]
 struct FixedCalls {
@@ -345,6 +407,7 @@ impl Agent {
         // Candidates are object–action pairs: a schema whose action is aimed at no object is
         // left out, unless no schema is aimed at any (docs/model.md).
         let scene = self.scene(ws);
+        let present = Present::of(ws, &self.matcher);
         let aimed: Vec<(Vec<&Observation>, bool)> = applicable
             .iter()
             .map(|(_, _, call)| self.targets_in(call, &scene))
@@ -368,7 +431,10 @@ impl Agent {
             }
             let s = self.memory.schema(*id);
             // A schema whose every prediction already holds predicts no change: nothing to do.
-            if !s.post.is_empty() && self.matcher.satisfied(&s.post, ws, binding) {
+            if !s.post.is_empty()
+                && !present.rules_out(&s.post)
+                && (holds_exactly(&s.post, ws) || self.matcher.satisfied(&s.post, ws, binding))
+            {
                 continue;
             }
             let scores = excitation::score_schema(&ctx, s, binding, targets, *located);
@@ -398,8 +464,13 @@ impl Agent {
             };
             // A chain whose target state already holds has nothing to achieve.
             let done = *holds.entry(last).or_insert_with(|| {
-                self.matcher
-                    .satisfied(&self.memory.schema(last).post, ws, &Binding::default())
+                let post = &self.memory.schema(last).post;
+                !present.rules_out(post)
+                    && self.matcher.satisfied(
+                        &self.memory.schema(last).post,
+                        ws,
+                        &Binding::default(),
+                    )
             });
             if done {
                 continue;
@@ -1003,7 +1074,8 @@ impl Agent {
         now: u64,
     ) -> (bool, Vec<SchemaId>) {
         let s = self.memory.schema(id);
-        let success = self.matcher.satisfied(&s.post, after, binding);
+        let success =
+            holds_exactly(&s.post, after) || self.matcher.satisfied(&s.post, after, binding);
         // The schema's focus as observed afterwards: it appeared in a schema (eq. 3).
         let mut featured: Vec<Observation> = after
             .iter()
