@@ -98,28 +98,78 @@ fn rules(c: &mut Criterion) {
     group.finish();
 }
 
+/// Which memory a `memory/…` figure loads: Experiment 2's schemas repeated with the hole
+/// fixed (their links grow with the square of the copies) or each copy in its own region.
+#[derive(Clone, Copy)]
+enum Shape {
+    HoleFixed,
+    Regions,
+}
+
+impl Shape {
+    fn name(self) -> &'static str {
+        match self {
+            Shape::HoleFixed => "hole fixed",
+            Shape::Regions => "regions",
+        }
+    }
+
+    fn memory(self, base: &serde_json::Value, n: usize) -> serde_json::Value {
+        match self {
+            Shape::HoleFixed => memories::exp2_repeated(base, n),
+            Shape::Regions => memories::exp2_regions(base, n),
+        }
+    }
+}
+
 fn memory(c: &mut Criterion) {
     let base = memories::exp2_memory();
     let mut group = c.benchmark_group("memory");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(2));
-    for &n in sizes(&[100usize, 1_000, 10_000, 100_000]) {
-        let text = serde_json::to_string(&memories::exp2_repeated(&base, n)).expect("json");
-        group.bench_with_input(BenchmarkId::new("load", n), &text, |b, text| {
-            b.iter(|| serde_json::from_str::<Memory>(text).expect("loads"))
-        });
+    // With the hole fixed, 3,000 schemas hold 7 · 10^5 links (each one checked and weighed on
+    // load), 10^4 about 8 · 10^6 and 10^5 would hold 8 · 10^8: it stops at 3,000.
+    let runs: Vec<(Shape, usize)> = [100usize, 1_000, 3_000]
+        .iter()
+        .map(|&n| (Shape::HoleFixed, n))
+        .chain(
+            [100usize, 1_000, 10_000, 100_000]
+                .iter()
+                .map(|&n| (Shape::Regions, n)),
+        )
+        .collect();
+    let runs = if measuring() { &runs[..] } else { &runs[..1] };
+    for &(shape, n) in runs {
+        let text = serde_json::to_string(&shape.memory(&base, n)).expect("json");
+        // The loaded memory is dropped outside the timing (`iter_with_large_drop`): freeing
+        // 10^5 schemas is about a fifth of the time of loading them, and `dps run` frees it
+        // at exit, not when it loads.
+        group.bench_with_input(
+            BenchmarkId::new(format!("load, {}", shape.name()), n),
+            &text,
+            |b, text| {
+                b.iter_with_large_drop(|| serde_json::from_str::<Memory>(text).expect("loads"))
+            },
+        );
         let m: Memory = serde_json::from_str(&text).expect("loads");
-        group.bench_with_input(BenchmarkId::new("save", n), &m, |b, m| {
-            b.iter(|| serde_json::to_string(m).expect("saves"))
-        });
+        group.bench_with_input(
+            BenchmarkId::new(format!("save, {}", shape.name()), n),
+            &m,
+            |b, m| b.iter(|| serde_json::to_string(m).expect("saves")),
+        );
     }
     group.finish();
     // RSS per schema, measured in a fresh process (this one's heap is full of freed pages): the
     // bench runs itself on a saved memory file and reports the resident set around the load.
-    for &n in sizes(&[10_000usize, 100_000]) {
+    let rss_runs = [
+        (Shape::HoleFixed, 3_000usize),
+        (Shape::Regions, 10_000),
+        (Shape::Regions, 100_000),
+    ];
+    for &(shape, n) in sizes(&rss_runs) {
         let path =
             std::env::temp_dir().join(format!("dps-bench-rss-{}-{n}.json", std::process::id()));
-        let text = serde_json::to_string(&memories::exp2_repeated(&base, n)).expect("json");
+        let text = serde_json::to_string(&shape.memory(&base, n)).expect("json");
         std::fs::write(&path, &text).expect("a temporary memory");
         let out = std::env::current_exe()
             .ok()
@@ -132,7 +182,8 @@ fn memory(c: &mut Criterion) {
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
             .unwrap_or_default();
         println!(
-            "{out} (JSON {:.0} bytes per schema)",
+            "{}: {out} (JSON {:.0} bytes per schema)",
+            shape.name(),
             text.len() as f64 / n as f64
         );
         let _ = std::fs::remove_file(&path);
@@ -146,10 +197,12 @@ fn rss_child() {
     };
     let text = std::fs::read_to_string(&path).expect("the memory file");
     let before = rss();
+    let t = Instant::now();
     let m: Memory = serde_json::from_str(&text).expect("loads");
+    let took = t.elapsed();
     let after = rss();
     println!(
-        "RSS: {} schemas hold {:.1} MB, {:.0} bytes per schema",
+        "RSS: {} schemas hold {:.1} MB, {:.0} bytes per schema; loaded in a fresh process in {took:.2?}",
         m.schemas().len(),
         (after - before) as f64 / 1e6,
         (after - before) as f64 / m.schemas().len() as f64

@@ -26,11 +26,11 @@ pub fn exp2_memory() -> J {
 }
 
 /// Move the cube's perceptions (red visual), the hand's position and a reach's target by
-/// (dx, dy); the hole stays where it is.
-fn shift(v: &mut J, dx: i64, dy: i64) {
+/// (dx, dy); the hole too with `hole`, otherwise it stays where it is.
+fn shift(v: &mut J, dx: i64, dy: i64, hole: bool) {
     let moves = |p: &J| {
         let s = p["sensor"].as_str().unwrap_or("");
-        (s == "visual" && p["props"]["colour"] == "red")
+        (s == "visual" && (hole || p["props"]["colour"] == "red"))
             || (s == "proprioception" && p["props"].get("x").is_some())
     };
     for part in ["pre", "post", "focus"] {
@@ -59,8 +59,21 @@ fn shift(v: &mut J, dx: i64, dy: i64) {
 
 /// At least `n` learned schemas: Experiment 2's learned ones, copied with the cube (and the
 /// hand) moved to one more cell of an ever larger grid per copy; its bootstrap schemas and
-/// statistics once; no chains.
+/// statistics once; no chains. The hole stays where it is, so the schemas that carry the cube
+/// to it (their preconditions are the hole and a closed hand) are the same in every copy and
+/// every grasp links to all of them: the links grow with the square of the copies.
 pub fn exp2_repeated(base: &J, n: usize) -> J {
+    repeated(base, n, false)
+}
+
+/// [`exp2_repeated`] with the hole moved too: every copy is its own 5 × 5 world in a grid of
+/// them, so the links grow with the copies (a memory learned in many separate places).
+#[allow(dead_code)]
+pub fn exp2_regions(base: &J, n: usize) -> J {
+    repeated(base, n, true)
+}
+
+fn repeated(base: &J, n: usize, hole: bool) -> J {
     let schemas = base["schemas"].as_array().cloned().unwrap_or_default();
     let (boot, learned): (Vec<J>, Vec<J>) = schemas
         .into_iter()
@@ -72,7 +85,7 @@ pub fn exp2_repeated(base: &J, n: usize) -> J {
         let (dx, dy) = (c % side, c / side);
         for s in &learned {
             let mut s = s.clone();
-            shift(&mut s, dx * 5, dy * 5);
+            shift(&mut s, dx * 5, dy * 5, hole);
             out.push(s);
         }
     }

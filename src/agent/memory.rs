@@ -255,9 +255,81 @@ pub(crate) type Feature = u64;
 pub(crate) type PatternKey = u64;
 
 /// The deterministic hasher of the index keys (the same keys on every run and machine).
-fn hasher() -> std::hash::DefaultHasher {
-    std::hash::DefaultHasher::new()
+fn hasher() -> KeyHasher {
+    KeyHasher(0)
 }
+
+/// A fast, deterministic hasher for the index keys (the multiply-rotate word hash of rustc's
+/// `FxHasher`, with a final avalanche): std's SipHash was a fifth of a large memory's load,
+/// and the keys need no protection against chosen collisions, since a collision only adds a
+/// candidate that the exact check rejects (the `HashMap`s holding the keys hash them again
+/// with their own random state).
+#[derive(Clone, Copy, Default)]
+struct KeyHasher(u64);
+
+impl KeyHasher {
+    const SEED: u64 = 0x51_7c_c1_b7_27_22_0a_95;
+
+    #[inline]
+    fn add(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(Self::SEED);
+    }
+}
+
+impl Hasher for KeyHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        // Words, then the tail in pieces of 4, 2 and 1 bytes (no copy into a buffer: most
+        // index keys are short names and symbols).
+        let mut b = bytes;
+        while let Some((w, rest)) = b.split_first_chunk::<8>() {
+            self.add(u64::from_le_bytes(*w));
+            b = rest;
+        }
+        if let Some((w, rest)) = b.split_first_chunk::<4>() {
+            self.add(u64::from(u32::from_le_bytes(*w)));
+            b = rest;
+        }
+        if let Some((w, rest)) = b.split_first_chunk::<2>() {
+            self.add(u64::from(u16::from_le_bytes(*w)));
+            b = rest;
+        }
+        if let Some(&x) = b.first() {
+            self.add(u64::from(x));
+        }
+    }
+    #[inline]
+    fn write_u8(&mut self, i: u8) {
+        self.add(u64::from(i));
+    }
+    #[inline]
+    fn write_u32(&mut self, i: u32) {
+        self.add(u64::from(i));
+    }
+    #[inline]
+    fn write_u64(&mut self, i: u64) {
+        self.add(i);
+    }
+    #[inline]
+    fn write_usize(&mut self, i: usize) {
+        self.add(i as u64);
+    }
+    #[inline]
+    fn finish(&self) -> u64 {
+        // murmur3's finaliser: every input bit reaches every output bit.
+        let mut h = self.0;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+        h ^ (h >> 33)
+    }
+}
+
+/// A map keyed by an index key: the keys are already [`KeyHasher`] hashes, so the map hashes
+/// them with one multiply and mix instead of SipHash (every lookup of a selection step and of
+/// a load goes through one).
+type KeyMap<V> = HashMap<u64, V, std::hash::BuildHasherDefault<KeyHasher>>;
 
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Index {
@@ -265,14 +337,18 @@ pub(crate) struct Index {
     /// with the most constant properties): its sensor and constant properties. A state can only
     /// satisfy the schema if one of its observations has those properties, so a lookup reads the
     /// lists of the sub-patterns of the state's observations and nothing else.
-    pre_key: HashMap<PatternKey, Vec<u32>>,
+    pre_key: KeyMap<Vec<u32>>,
+    /// By sensor, the property names of the keys in `pre_key` (each set once, in property
+    /// order): a lookup hashes an observation's values under these names only, instead of
+    /// every subset of its properties.
+    filed_names: HashMap<String, Vec<Vec<String>>>,
     /// Schemas with no preconditions (always applicable).
     no_pre: Vec<u32>,
     /// Feature → concrete schemas whose postconditions contain it.
-    post: HashMap<Feature, Vec<u32>>,
+    post: KeyMap<Vec<u32>>,
     /// Hash of (generalised, action, pre, post) → the schemas with it, so an experience is
     /// stored once; the schemas are compared in full, a collision cannot merge two.
-    by_content: HashMap<u64, Vec<SchemaId>>,
+    by_content: KeyMap<Vec<SchemaId>>,
     /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions,
     /// weighted with the link's share of a chain's `Diff`, so chain bookkeeping is a sum.
     pub(crate) graph: DiGraph<SchemaId, ChainStatics>,
@@ -496,13 +572,36 @@ impl Memory {
             .map(|p| {
                 let (k, n) = pattern_key(p, &self.matcher);
                 let filed = self.index.pre_key.get(&k).map_or(0, |v| v.len());
-                (std::cmp::Reverse(n), filed, k)
+                (std::cmp::Reverse(n), filed, k, p)
             })
-            .min_by_key(|&(n, filed, _)| (n, filed))
-            .map(|(_, _, k)| k);
+            .min_by_key(|&(n, filed, _, _)| (n, filed))
+            .map(|(_, _, k, p)| (k, p));
         match key {
             None => self.index.no_pre.push(id.0),
-            Some(k) => self.index.pre_key.entry(k).or_default().push(id.0),
+            Some((k, p)) => {
+                self.index.pre_key.entry(k).or_default().push(id.0);
+                // (Checked for every schema, not only a key's first: two patterns whose keys
+                // collide still both have their names looked up.)
+                let names = || {
+                    p.props
+                        .iter()
+                        .filter(|(_, t)| constant(t, &self.matcher).is_some())
+                        .map(|(k, _)| k)
+                };
+                let known = self
+                    .index
+                    .filed_names
+                    .get(&p.sensor)
+                    .is_some_and(|sets| sets.iter().any(|s| s.iter().eq(names())));
+                if !known {
+                    let set = names().cloned().collect();
+                    self.index
+                        .filed_names
+                        .entry(p.sensor.clone())
+                        .or_default()
+                        .push(set);
+                }
+            }
         }
         if !s.generalised {
             let mut pf: Vec<Feature> = s
@@ -651,19 +750,35 @@ impl Memory {
             Vec::new()
         };
         let mut seen: std::collections::HashSet<PatternKey> = Default::default();
+        let tolerant = self.matcher.tolerant();
+        let constant = |v: &Value| !(tolerant && v.as_f64().is_some());
         for o in ws {
-            let props: Vec<(&String, &Value)> = o
-                .props
-                .iter()
-                .filter(|(_, v)| !(self.matcher.tolerant() && v.as_f64().is_some()))
-                .collect();
-            // Every subset of the constant properties (observations have a handful), hashed
-            // as `pattern_key` hashes a pattern, without building the subset.
-            let n = props.len().min(16);
-            for mask in 0u32..(1 << n) {
+            let Some(sets) = self.index.filed_names.get(&o.sensor) else {
+                continue;
+            };
+            // A key is some schema's filing pattern: its sensor and constant properties, so
+            // only the property names some key was filed under can find a list. (Of an
+            // observation with more than 16 constant properties, only the first 16 are
+            // looked at, as when every subset of them was tried.)
+            let first16: Option<Vec<&String>> =
+                (o.props.values().filter(|v| constant(v)).count() > 16).then(|| {
+                    o.props
+                        .iter()
+                        .filter(|(_, v)| constant(v))
+                        .map(|(k, _)| k)
+                        .take(16)
+                        .collect()
+                });
+            'sets: for names in sets {
                 let mut h = hasher();
                 o.sensor.hash(&mut h);
-                for (k, v) in (0..n).filter(|i| mask & (1 << i) != 0).map(|i| props[i]) {
+                for k in names {
+                    let Some(v) = o.props.get(k).filter(|v| constant(v)) else {
+                        continue 'sets;
+                    };
+                    if first16.as_ref().is_some_and(|f| !f.contains(&k)) {
+                        continue 'sets;
+                    }
                     k.hash(&mut h);
                     v.hash(&mut h);
                 }
@@ -992,6 +1107,16 @@ impl Memory {
     }
 }
 
+/// The value of a property that an index key holds: a constant, unless it is a number
+/// compared with a tolerance (variables and such numbers match many values).
+fn constant<'a>(t: &'a Term, m: &Matcher) -> Option<&'a Value> {
+    match t {
+        Term::Val(v) if m.tolerant() && v.as_f64().is_some() => None,
+        Term::Val(v) => Some(v),
+        Term::Var { .. } => None,
+    }
+}
+
 /// The key a pattern is filed under: its sensor and its constant properties (variables, and
 /// numbers compared with a tolerance, are left out: they match many values), hashed; with the
 /// number of those properties.
@@ -1000,14 +1125,10 @@ fn pattern_key(p: &Pattern, m: &Matcher) -> (PatternKey, usize) {
     p.sensor.hash(&mut h);
     let mut n = 0;
     for (k, t) in &p.props {
-        match t {
-            Term::Val(v) if m.tolerant() && v.as_f64().is_some() => {}
-            Term::Val(v) => {
-                k.hash(&mut h);
-                v.hash(&mut h);
-                n += 1;
-            }
-            Term::Var { .. } => {}
+        if let Some(v) = constant(t, m) {
+            k.hash(&mut h);
+            v.hash(&mut h);
+            n += 1;
         }
     }
     (h.finish(), n)
@@ -1040,26 +1161,47 @@ fn content_key(s: &Schema) -> u64 {
 /// values of non-location properties: schemas of one shape differ only where they could be
 /// generalised.
 pub(crate) fn shape_key(s: &Schema, location: &BTreeSet<String>) -> String {
-    let mut k = format!("{}/{}|", s.action.name, s.action.args.len());
+    use std::fmt::Write;
+    // Written straight into the strings (no `format!` per property: this was a tenth of a
+    // large memory's load); the key is the same text.
+    let mut k = String::with_capacity(256);
+    let _ = write!(k, "{}/{}|", s.action.name, s.action.args.len());
+    // Each pattern's part is written into one buffer and sorted as a slice of it.
+    let mut buf = String::with_capacity(256);
+    let mut parts: Vec<std::ops::Range<usize>> = Vec::new();
     for (name, pats) in [("pre", &s.pre), ("post", &s.post)] {
         k.push_str(name);
-        let mut parts: Vec<String> = pats
-            .iter()
-            .map(|p| {
-                let mut q = format!("{}{{", p.sensor);
-                for (prop, t) in &p.props {
-                    if location.contains(prop) {
-                        q.push_str(&format!("{prop}:_,"));
-                    } else {
-                        q.push_str(&format!("{prop}:{t},"));
+        buf.clear();
+        parts.clear();
+        for p in pats {
+            let start = buf.len();
+            buf.push_str(&p.sensor);
+            buf.push('{');
+            for (prop, t) in &p.props {
+                buf.push_str(prop);
+                if location.contains(prop) {
+                    buf.push_str(":_,");
+                } else {
+                    buf.push(':');
+                    match t {
+                        Term::Val(Value::Sym(v)) => buf.push_str(v),
+                        _ => {
+                            let _ = write!(buf, "{t}");
+                        }
                     }
+                    buf.push(',');
                 }
-                q.push('}');
-                q
-            })
-            .collect();
-        parts.sort();
-        k.push_str(&parts.join(";"));
+            }
+            buf.push('}');
+            parts.push(start..buf.len());
+        }
+        parts.sort_by(|a, b| buf[a.clone()].cmp(&buf[b.clone()]));
+        for (i, part) in parts.iter().enumerate() {
+            if i > 0 {
+                k.push(';');
+            }
+            k.push_str(&buf[part.clone()]);
+        }
         k.push('|');
     }
     k
@@ -1221,6 +1363,114 @@ mod tests {
         // Twice in one step counts once.
         m.record_bound_run(id, &[cube(1)], 9);
         assert_eq!(m.bound_runs[&(id, key)], (3, 9));
+    }
+
+    /// `shape_key` as it was written with `format!` (the keys must stay the same text).
+    fn shape_key_by_format(s: &Schema, location: &BTreeSet<String>) -> String {
+        let mut k = format!("{}/{}|", s.action.name, s.action.args.len());
+        for (name, pats) in [("pre", &s.pre), ("post", &s.post)] {
+            k.push_str(name);
+            let mut parts: Vec<String> = pats
+                .iter()
+                .map(|p| {
+                    let mut q = format!("{}{{", p.sensor);
+                    for (prop, t) in &p.props {
+                        if location.contains(prop) {
+                            q.push_str(&format!("{prop}:_,"));
+                        } else {
+                            q.push_str(&format!("{prop}:{t},"));
+                        }
+                    }
+                    q.push('}');
+                    q
+                })
+                .collect();
+            parts.sort();
+            k.push_str(&parts.join(";"));
+            k.push('|');
+        }
+        k
+    }
+
+    #[test]
+    fn shape_keys_are_the_text_they_were() {
+        let location: BTreeSet<String> = ["x".to_string()].into_iter().collect();
+        let var = |v: &str, offset| Term::Var {
+            var: v.into(),
+            offset,
+        };
+        let pat = |sensor: &str, props: Vec<(&str, Term)>| Pattern {
+            sensor: sensor.into(),
+            body: false,
+            props: props.into_iter().map(|(k, t)| (k.to_string(), t)).collect(),
+        };
+        let s = Schema {
+            action: super::super::schema::ActionTemplate {
+                name: "reach".into(),
+                args: vec![var("x", 0), Term::Val(Value::Int(3))],
+            },
+            pre: vec![
+                pat(
+                    "visual",
+                    vec![
+                        ("x", var("x", 1)),
+                        ("colour", Term::Val(Value::Sym("red".into()))),
+                    ],
+                ),
+                pat(
+                    "hand",
+                    vec![("grip", Term::Val(Value::Float(1.0))), ("y", var("y", -2))],
+                ),
+                pat("b", vec![]),
+            ],
+            post: vec![
+                pat(
+                    "touch",
+                    vec![
+                        ("held", Term::Val(Value::Bool(true))),
+                        ("w", Term::Val(Value::Float(0.25))),
+                    ],
+                ),
+                pat("hand", vec![("grip", Term::Val(Value::Int(0)))]),
+            ],
+            generalised: false,
+            ..generalised_grasp()
+        };
+        assert_eq!(shape_key(&s, &location), shape_key_by_format(&s, &location));
+        assert_eq!(
+            shape_key(&s, &BTreeSet::new()),
+            shape_key_by_format(&s, &BTreeSet::new())
+        );
+        assert_eq!(
+            shape_key(&generalised_grasp(), &location),
+            shape_key_by_format(&generalised_grasp(), &location)
+        );
+    }
+
+    #[test]
+    fn index_keys_hash_every_byte() {
+        // The word hash reads tails of 4, 2 and 1 bytes: strings that differ only there (or
+        // only in length) get different keys.
+        let key = |s: &str| {
+            let mut h = hasher();
+            s.hash(&mut h);
+            h.finish()
+        };
+        let words = [
+            "",
+            "a",
+            "ab",
+            "abc",
+            "abcd",
+            "abcde",
+            "abcdefg",
+            "abcdefgh",
+            "abcdefghi",
+        ];
+        let keys: BTreeSet<u64> = words.iter().map(|w| key(w)).collect();
+        assert_eq!(keys.len(), words.len());
+        assert_ne!(key("abcdefgX"), key("abcdefgY"));
+        assert_ne!(key("ab\0"), key("ab"));
     }
 
     #[test]
