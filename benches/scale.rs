@@ -195,6 +195,17 @@ fn rss_child() {
     let Ok(path) = std::env::var("DPS_BENCH_RSS_FILE") else {
         return;
     };
+    // `DPS_BENCH_WRITE_REGIONS=n`: write the regions memory of `n` schemas there instead, so
+    // that two builds can be timed (or profiled) loading the same file.
+    if let Some(n) = std::env::var("DPS_BENCH_WRITE_REGIONS")
+        .ok()
+        .and_then(|n| n.parse().ok())
+    {
+        let text = serde_json::to_string(&Shape::Regions.memory(&memories::exp2_memory(), n))
+            .expect("json");
+        std::fs::write(&path, text).expect("the memory file");
+        std::process::exit(0);
+    }
     let text = std::fs::read_to_string(&path).expect("the memory file");
     let before = rss();
     let t = Instant::now();

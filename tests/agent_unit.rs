@@ -305,3 +305,40 @@ fn changed_conditions_keep_what_the_action_moved() {
         );
     }
 }
+
+#[test]
+fn effects_success_ignores_a_bystander_that_moved() {
+    // Reach 1 3 touches the cube; the learned schema's postconditions are the whole world after
+    // it, the ball at (4, 4) included. The ball is then moved and the hand put back: run
+    // again, the reach does what it did (the hand at the cube), so with `success: effects` it
+    // succeeds; with `post` the moved ball makes it fail.
+    use dps::agent::config::{AgentConfig, Conditions, Success};
+    for (success, expect) in [(Success::Post, false), (Success::Effects, true)] {
+        let (mut g, cfg) = common::exp2();
+        g.objects
+            .push(common::obj("ball", "blue", "ball", "soft", true, 4, 4));
+        let reach = common::reach_bootstrap(5, 5)
+            .into_iter()
+            .find(|b| b.action.to_string() == "reach 1 3")
+            .unwrap();
+        let mut cfg = AgentConfig {
+            bootstrap: vec![reach],
+            ..cfg
+        };
+        cfg.readings.conditions = Conditions::Focus;
+        cfg.readings.success = success;
+        let mut a = Agent::new(cfg, g.spec().clone());
+        let first = a.step(&mut g).unwrap();
+        assert_eq!(first.actions[0].to_string(), "reach 1 3");
+        assert_eq!(first.learned.len(), 1, "{:?}", first.learned);
+        g.hand = (0, 0);
+        let ball = g.objects.iter_mut().find(|o| o.name == "ball").unwrap();
+        ball.x = 0;
+        let again = a.step(&mut g).unwrap();
+        assert_eq!(
+            again.id, first.learned[0],
+            "the learned reach speaks for reach 1 3"
+        );
+        assert_eq!(again.success, expect, "{success:?}");
+    }
+}

@@ -248,6 +248,32 @@ switch! {
 }
 
 switch! {
+    /// Section 2.1: when an executed schema counts as a success (`S_r`, eq. 7).
+    Success {
+        /// The world after matches its postconditions (the whole state after, for a learned
+        /// schema).
+        Post = "post",
+        /// What its action brought about when it was learned came about again: its effects
+        /// hold, and the objects of its preconditions that it changed or removed are gone
+        /// (a schema without effects, a bootstrap one, is checked on its postconditions).
+        /// A bystander that is different now does not make it fail.
+        Effects = "effects",
+    }
+}
+
+switch! {
+    /// Alg. 1 line 32: what `Diff(s_i, s_{i+1})` counts.
+    Diff {
+        /// The observations that differ between `pre(s_i)` and `post(s_{i+1})`, either way.
+        Both = "both",
+        /// Twice the observations of `pre(s_i)` that `post(s_{i+1})` no longer holds: what the
+        /// step changed of what it is about. With focused preconditions, `both` counts every
+        /// bystander of the whole-world postconditions as a change.
+        Changed = "changed",
+    }
+}
+
+switch! {
     /// Section 2.2: when schema `s` links to schema `t` in the pre/post graph.
     Links {
         /// `post(s)` ≅ `pre(t)` and `t` would still change something.
@@ -335,6 +361,10 @@ pub struct Readings {
     pub generalised_stats: GeneralisedStats,
     #[serde(default = "default_chain_depth")]
     pub chain_depth: ChainDepth,
+    #[serde(default = "default_success")]
+    pub success: Success,
+    #[serde(default = "default_diff")]
+    pub diff: Diff,
 }
 
 /// A `--set`/`model { }` problem, in words.
@@ -368,6 +398,8 @@ impl Readings {
         chain_members: ChainMembers::Concrete,
         generalised_stats: GeneralisedStats::Skip,
         chain_depth: ChainDepth::One,
+        success: Success::Post,
+        diff: Diff::Both,
     };
 
     /// The authors' implementation.
@@ -391,6 +423,8 @@ impl Readings {
         chain_members: ChainMembers::Concrete,
         generalised_stats: GeneralisedStats::Skip,
         chain_depth: ChainDepth::One,
+        success: Success::Post,
+        diff: Diff::Both,
     };
 
     /// The default: the paper's equations with the readings chosen on the world suite.
@@ -408,7 +442,7 @@ impl Readings {
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 19] = [
+    pub const NAMES: [&'static str; 21] = [
         "similarity",
         "aim",
         "object_term",
@@ -428,6 +462,8 @@ impl Readings {
         "chain_members",
         "generalised_stats",
         "chain_depth",
+        "success",
+        "diff",
     ];
 
     /// The values a switch takes (`sit_out` takes a whole number of steps).
@@ -452,6 +488,8 @@ impl Readings {
             "chain_members" => ChainMembers::NAMES,
             "generalised_stats" => GeneralisedStats::NAMES,
             "chain_depth" => ChainDepth::NAMES,
+            "success" => Success::NAMES,
+            "diff" => Diff::NAMES,
             _ => return None,
         })
     }
@@ -478,6 +516,8 @@ impl Readings {
             "chain_members" => self.chain_members.name().into(),
             "generalised_stats" => self.generalised_stats.name().into(),
             "chain_depth" => self.chain_depth.name().into(),
+            "success" => self.success.name().into(),
+            "diff" => self.diff.name().into(),
             _ => return None,
         })
     }
@@ -557,6 +597,8 @@ impl Readings {
                 bad,
             ),
             "chain_depth" => pick(ChainDepth::from_name(value), &mut self.chain_depth, bad),
+            "success" => pick(Success::from_name(value), &mut self.success, bad),
+            "diff" => pick(Diff::from_name(value), &mut self.diff, bad),
             _ => pick(Links::from_name(value), &mut self.links, bad),
         }
     }
@@ -572,6 +614,17 @@ impl Readings {
 
 fn default_chain_store() -> u32 {
     Readings::PAPER.chain_store
+}
+
+/// Memories and traces written before the switch existed counted success on the
+/// postconditions.
+fn default_success() -> Success {
+    Success::Post
+}
+
+/// Before the switch existed, Diff counted both ways.
+fn default_diff() -> Diff {
+    Diff::Both
 }
 
 fn default_chain_depth() -> ChainDepth {

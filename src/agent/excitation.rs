@@ -7,7 +7,7 @@
 use serde::Serialize;
 
 use super::config::{
-    Aim, ChainScore, Habituation, Lambda, Novelty, ObjectTerm, Readings, Recency, Similarity,
+    Aim, ChainScore, Diff, Habituation, Lambda, Novelty, ObjectTerm, Readings, Recency, Similarity,
     Weights,
 };
 use super::memory::{Memory, StatKey};
@@ -421,6 +421,9 @@ pub struct ChainStatics {
     /// `paper`: Σ Diff(s_i, s_{i+1}), observations that differ between `pre(s_i)` and
     /// `post(s_{i+1})`, either way.
     pub paper_diff: u32,
+    /// `diff: changed`: Σ 2 · |pre(s_i) \ post(s_{i+1})|, what each step changed of what the
+    /// step before it was about.
+    pub changed_diff: u32,
     /// `authors`: Σ |pre(s_i) \ post(s_{i+1})|.
     pub authors_links: u32,
 }
@@ -430,6 +433,7 @@ impl std::ops::Add for ChainStatics {
     fn add(self, o: ChainStatics) -> ChainStatics {
         ChainStatics {
             paper_diff: self.paper_diff + o.paper_diff,
+            changed_diff: self.changed_diff + o.changed_diff,
             authors_links: self.authors_links + o.authors_links,
         }
     }
@@ -440,8 +444,10 @@ impl ChainStatics {
         let mut st = ChainStatics::default();
         for w in members.windows(2) {
             let (pre, post) = (&w[0].pre, &w[1].post);
-            st.paper_diff += (missing_concrete(post, pre) + missing_concrete(pre, post)) as u32;
-            st.authors_links += missing_concrete(pre, post) as u32;
+            let gone = missing_concrete(pre, post) as u32;
+            st.paper_diff += missing_concrete(post, pre) as u32 + gone;
+            st.changed_diff += 2 * gone;
+            st.authors_links += gone;
         }
         st
     }
@@ -484,7 +490,11 @@ pub fn score_chain(
             // Diff is "an excitation": the change, capped at 1, fading with the chain's own
             // recency as λ does (eq. 7); then times C_r (line 36).
             let recency = chain_recency(r.recency, chain.last_run, ctx.now);
-            let promise = (f64::from(st.paper_diff) / (2.0 * len)).min(1.0);
+            let diff = match r.diff {
+                Diff::Both => st.paper_diff,
+                Diff::Changed => st.changed_diff,
+            };
+            let promise = (f64::from(diff) / (2.0 * len)).min(1.0);
             let ex = promise * recency * chain.success_rate();
             if r.chain == ChainScore::Diff {
                 return Scores {
@@ -737,6 +747,7 @@ mod tests {
             st,
             ChainStatics {
                 paper_diff: 1,
+                changed_diff: 0,
                 authors_links: 0
             }
         );
@@ -790,6 +801,85 @@ mod tests {
             score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,
             0.5,
         );
+    }
+
+    #[test]
+    fn changed_diff_ignores_bystanders_of_the_whole_world_post() {
+        use crate::agent::schema::{ActionTemplate, SchemaId};
+        let mk = |pre: &[Observation], post: &[Observation]| Schema {
+            id: SchemaId(0),
+            action: ActionTemplate {
+                name: "a".into(),
+                args: vec![],
+            },
+            pre: pre.iter().map(Pattern::of).collect(),
+            post: post.iter().map(Pattern::of).collect(),
+            activations: 0,
+            successes: 0,
+            last_run: 0,
+            generalised: false,
+            bootstrap: false,
+            sources: vec![],
+            focus: vec![],
+            effects: vec![],
+        };
+        // A focused precondition (the cube where it is, the hand open); the next step's
+        // postconditions are the whole world after it: the cube held, the hand closed, and
+        // two toys that never moved.
+        let cube = obs(
+            "visual",
+            &[("x", Value::Int(1)), ("held", Value::Bool(false))],
+        );
+        let held = obs(
+            "visual",
+            &[("x", Value::Int(1)), ("held", Value::Bool(true))],
+        );
+        let ball = obs("visual", &[("x", Value::Int(4))]);
+        let duck = obs("visual", &[("x", Value::Int(0))]);
+        let s1 = mk(std::slice::from_ref(&cube), std::slice::from_ref(&cube));
+        let s2 = mk(
+            std::slice::from_ref(&cube),
+            &[held.clone(), ball.clone(), duck.clone()],
+        );
+        let st = ChainStatics::of(&[&s1, &s2]);
+        // both: post(s2) \ pre(s1) = {held, ball, duck} = 3, pre(s1) \ post(s2) = {cube} = 1.
+        assert_eq!(st.paper_diff, 4);
+        // changed: 2 · |{cube}| = 2; the toys are not a change.
+        assert_eq!(st.changed_diff, 2);
+        let mem = Memory {
+            readings: Readings::PAPER,
+            ..Memory::default()
+        };
+        let m = Matcher::default();
+        let score = |diff: Diff| {
+            let readings = Readings {
+                diff,
+                ..Readings::PAPER
+            };
+            let ctx = Ctx {
+                readings,
+                weights: Weights::default(),
+                memory: &mem,
+                matcher: &m,
+                ws: &[],
+                now: 1,
+                cache: StepCache::default(),
+            };
+            let chain = Chain {
+                id: crate::agent::schema::ChainId(0),
+                members: vec![],
+                activations: 0,
+                successes: 0,
+                last_run: 0,
+                motor: false,
+                failed_at: None,
+                seen: 0,
+            };
+            score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation
+        };
+        // `chain: diff`, never run, len 2: min(4 / 4, 1) = 1 and min(2 / 4, 1) = 0.5.
+        close(score(Diff::Both), 1.0);
+        close(score(Diff::Changed), 0.5);
     }
 
     #[test]

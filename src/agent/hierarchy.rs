@@ -20,8 +20,7 @@ use super::Agent;
 use super::config::ChainDepth;
 use super::excitation::ChainStatics;
 use super::memory::Memory;
-use super::schema::{Binding, ChainId, Schema, SchemaId};
-use crate::body::ActionCall;
+use super::schema::{ChainId, Schema, SchemaId};
 
 /// The most chains of chains found and scored in one step (the search is depth-first from the
 /// applicable schemas in id order, as Alg. 2's is).
@@ -109,7 +108,7 @@ impl Agent {
     /// `chain_depth: 2`.
     pub(crate) fn find_chains_of_chains(
         &mut self,
-        applicable: &[(SchemaId, Binding, ActionCall)],
+        applicable: &[SchemaId],
         now: u64,
     ) -> Vec<(ChainId, ChainStatics)> {
         if self.config.readings.chain_depth != ChainDepth::Two {
@@ -121,8 +120,8 @@ impl Agent {
         }
         let starts: BTreeSet<SchemaId> = applicable
             .iter()
-            .filter(|(id, _, _)| !self.memory.schema(*id).generalised)
-            .map(|(id, _, _)| *id)
+            .filter(|id| !self.memory.schema(**id).generalised)
+            .copied()
             .collect();
         let mut found: Vec<Found> = Vec::new();
         for s in starts {

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::config::{Habituation, Keys, Links, Novelty, Readings};
 use super::excitation::ChainStatics;
 use super::schema::{Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term};
+use super::step_hash::StepHasher as KeyHasher;
 use crate::body::{Observation, Value};
 
 /// How an observation is counted for novelty and habituation (eqs. 2–5).
@@ -117,12 +118,17 @@ pub struct Memory {
     pub(crate) weights: Option<super::config::Weights>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// The saved form of a [`Memory`], as read (it is written from borrowed parts, see
+/// `impl Serialize for Memory`).
+#[derive(Deserialize)]
 struct MemoryData {
+    /// Required (a file without one is refused); `memory_file` checks its value.
+    #[allow(dead_code)]
     version: u32,
     time: u64,
+    #[serde(deserialize_with = "load::location_props")]
     location_props: BTreeSet<String>,
-    schemas: Vec<Schema>,
+    schemas: load::Schemas,
     chains: Vec<Chain>,
     stats: Vec<(StatKey, Stat)>,
     #[serde(default)]
@@ -139,7 +145,13 @@ impl From<MemoryData> for Memory {
     fn from(d: MemoryData) -> Memory {
         // Ids are positions; a hand-edited file cannot make them disagree, and chains whose
         // members are not stored are dropped rather than trusted.
-        let mut schemas = d.schemas;
+        let load::Schemas {
+            list: mut schemas,
+            filings,
+        } = d.schemas;
+        // Keys worked out with other location properties (the file gave them after the
+        // schemas) have their shapes worked out again.
+        let filings = filings.map(|(f, location)| (f, location == d.location_props));
         for (i, s) in schemas.iter_mut().enumerate() {
             s.id = SchemaId(i as u32);
         }
@@ -187,7 +199,7 @@ impl From<MemoryData> for Memory {
             programs,
             weights: d.weights,
         };
-        m.reindex(Matcher::default());
+        m.reindex_filed(Matcher::default(), filings);
         m
     }
 }
@@ -254,76 +266,11 @@ pub(crate) type Feature = u64;
 /// A sensor and some constant property values, hashed: the key schemas are filed under.
 pub(crate) type PatternKey = u64;
 
-/// The deterministic hasher of the index keys (the same keys on every run and machine).
+/// The deterministic hasher of the index keys (the same keys on every run and machine): the
+/// step's (`step_hash.rs`); std's SipHash was a fifth of a large memory's load, and a
+/// collision only adds a candidate that the exact check rejects.
 fn hasher() -> KeyHasher {
-    KeyHasher(0)
-}
-
-/// A fast, deterministic hasher for the index keys (the multiply-rotate word hash of rustc's
-/// `FxHasher`, with a final avalanche): std's SipHash was a fifth of a large memory's load,
-/// and the keys need no protection against chosen collisions, since a collision only adds a
-/// candidate that the exact check rejects (the `HashMap`s holding the keys hash them again
-/// with their own random state).
-#[derive(Clone, Copy, Default)]
-struct KeyHasher(u64);
-
-impl KeyHasher {
-    const SEED: u64 = 0x51_7c_c1_b7_27_22_0a_95;
-
-    #[inline]
-    fn add(&mut self, word: u64) {
-        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(Self::SEED);
-    }
-}
-
-impl Hasher for KeyHasher {
-    #[inline]
-    fn write(&mut self, bytes: &[u8]) {
-        // Words, then the tail in pieces of 4, 2 and 1 bytes (no copy into a buffer: most
-        // index keys are short names and symbols).
-        let mut b = bytes;
-        while let Some((w, rest)) = b.split_first_chunk::<8>() {
-            self.add(u64::from_le_bytes(*w));
-            b = rest;
-        }
-        if let Some((w, rest)) = b.split_first_chunk::<4>() {
-            self.add(u64::from(u32::from_le_bytes(*w)));
-            b = rest;
-        }
-        if let Some((w, rest)) = b.split_first_chunk::<2>() {
-            self.add(u64::from(u16::from_le_bytes(*w)));
-            b = rest;
-        }
-        if let Some(&x) = b.first() {
-            self.add(u64::from(x));
-        }
-    }
-    #[inline]
-    fn write_u8(&mut self, i: u8) {
-        self.add(u64::from(i));
-    }
-    #[inline]
-    fn write_u32(&mut self, i: u32) {
-        self.add(u64::from(i));
-    }
-    #[inline]
-    fn write_u64(&mut self, i: u64) {
-        self.add(i);
-    }
-    #[inline]
-    fn write_usize(&mut self, i: usize) {
-        self.add(i as u64);
-    }
-    #[inline]
-    fn finish(&self) -> u64 {
-        // murmur3's finaliser: every input bit reaches every output bit.
-        let mut h = self.0;
-        h ^= h >> 33;
-        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
-        h ^= h >> 33;
-        h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
-        h ^ (h >> 33)
-    }
+    KeyHasher::default()
 }
 
 /// A map keyed by an index key: the keys are already [`KeyHasher`] hashes, so the map hashes
@@ -454,14 +401,53 @@ impl Memory {
     /// Rebuild every index and link with this way of comparing values (on load, and when the
     /// agent's tolerance is known).
     pub(crate) fn reindex(&mut self, matcher: Matcher) {
+        self.reindex_filed(matcher, None);
+    }
+
+    /// [`Memory::reindex`], with the schemas' filing keys already worked out under `matcher`
+    /// (but their shapes) where the load did so while it read them.
+    /// `filings`: the keys, and whether their shapes were worked out with this memory's
+    /// location properties.
+    fn reindex_filed(&mut self, matcher: Matcher, filings: Option<(Vec<Filing>, bool)>) {
+        use rayon::prelude::*;
         self.matcher = matcher;
         self.index = Index::default();
-        for i in 0..self.schemas.len() {
-            self.index_schema(SchemaId(i as u32));
+        let n = self.schemas.len();
+        // What each schema is filed under depends on it alone: worked out on every core (or
+        // while the memory was read), then filed in id order (the lists and the choice of
+        // filing pattern are those of filing one schema after another).
+        let (m, location) = (&self.matcher, &self.location_props);
+        let filings: Vec<Filing> = match filings {
+            Some((f, true)) if f.len() == n => f,
+            Some((mut f, false)) if f.len() == n => {
+                f.par_iter_mut()
+                    .zip(self.schemas.par_iter())
+                    .for_each(|(f, s)| f.shape = Filing::shape(s, location));
+                f
+            }
+            _ => self
+                .schemas
+                .par_iter()
+                .map(|s| Filing::of(s, m, location))
+                .collect(),
+        };
+        self.index.pre_key.reserve(n);
+        self.index.by_content.reserve(n);
+        for (i, f) in filings.into_iter().enumerate() {
+            self.file(SchemaId(i as u32), f);
         }
         // Edges need every schema indexed first; then each edge is some schema's out-edge.
-        for i in 0..self.schemas.len() {
-            self.link(SchemaId(i as u32), false);
+        // A schema's out-edges read the indexes only, so they are found on every core and
+        // added in id order (the graph is the one linking schema by schema builds).
+        let outs: Vec<Vec<(u32, ChainStatics)>> = (0..n)
+            .into_par_iter()
+            .map(|i| self.out_links(SchemaId(i as u32)))
+            .collect();
+        for (i, out) in outs.into_iter().enumerate() {
+            let me = NodeIndex::new(i);
+            for (t, w) in out {
+                self.index.graph.add_edge(me, NodeIndex::new(t as usize), w);
+            }
         }
         for c in &self.chains {
             self.index.chain_by_members.insert(c.members.clone(), c.id);
@@ -531,8 +517,9 @@ impl Memory {
     pub(crate) fn add(&mut self, mut s: Schema) -> SchemaId {
         let id = SchemaId(self.schemas.len() as u32);
         s.id = id;
+        let f = Filing::of(&s, &self.matcher, &self.location_props);
         self.schemas.push(s);
-        self.index_schema(id);
+        self.file(id, f);
         self.link(id, true);
         id
     }
@@ -554,23 +541,20 @@ impl Memory {
             .find(|id| same(self.schema(*id)))
     }
 
-    fn index_schema(&mut self, id: SchemaId) {
+    /// File schema `id` in the indexes, with the keys [`Filing::of`] worked out for it.
+    fn file(&mut self, id: SchemaId, f: Filing) {
         let s = &self.schemas[id.0 as usize];
         let node = self.index.graph.add_node(id);
         debug_assert_eq!(node.index(), id.0 as usize);
-        self.index
-            .by_content
-            .entry(content_key(s))
-            .or_default()
-            .push(id);
+        self.index.by_content.entry(f.content).or_default().push(id);
         // Filed under the precondition with the most constant properties; of those, the one
         // fewest schemas are filed under yet (schemas that share a bystander, e.g. the hole,
         // are then told apart by what differs).
-        let key = s
+        let key = f
             .pre
             .iter()
-            .map(|p| {
-                let (k, n) = pattern_key(p, &self.matcher);
+            .zip(&s.pre)
+            .map(|(&(k, n), p)| {
                 let filed = self.index.pre_key.get(&k).map_or(0, |v| v.len());
                 (std::cmp::Reverse(n), filed, k, p)
             })
@@ -603,56 +587,25 @@ impl Memory {
                 }
             }
         }
-        if !s.generalised {
-            let mut pf: Vec<Feature> = s
-                .post
-                .iter()
-                .flat_map(|p| features(p, &self.matcher))
-                .collect();
-            pf.sort_unstable();
-            pf.dedup();
-            for f in pf {
-                self.index.post.entry(f).or_default().push(id.0);
-            }
+        for ft in f.post {
+            self.index.post.entry(ft).or_default().push(id.0);
         }
-        if s.generalised {
-            self.index
-                .general_by_shape
-                .insert(shape_key(s, &self.location_props), id);
-        } else if !s.bootstrap {
-            self.index
-                .by_shape
-                .entry(shape_key(s, &self.location_props))
-                .or_default()
-                .push(id);
+        if let Some(shape) = f.shape {
+            if s.generalised {
+                self.index.general_by_shape.insert(shape, id);
+            } else {
+                self.index.by_shape.entry(shape).or_default().push(id);
+            }
         }
     }
 
     /// Add the pre/post graph edges of a newly stored schema, found through the indexes: those
     /// it leads to and, with `incoming`, those that lead to it.
     fn link(&mut self, id: SchemaId, incoming: bool) {
+        let outs = self.out_links(id);
         let s = &self.schemas[id.0 as usize];
         if s.generalised {
             return;
-        }
-        // Out-edges: schemas whose preconditions this one's postconditions entail.
-        let post_obs: Vec<Observation> = s
-            .post
-            .iter()
-            .filter_map(|p| p.instantiate(&Default::default()))
-            .collect();
-        let mut outs = Vec::new();
-        if !post_obs.is_empty() {
-            for t in self.candidates_for(&post_obs, false) {
-                let ts = &self.schemas[t as usize];
-                if ts.generalised || ts.pre.is_empty() || t == id.0 {
-                    continue;
-                }
-                // A link needs the next schema to change something from here.
-                if self.leads_to(&post_obs, ts) && self.linkable(s, ts) {
-                    outs.push(t);
-                }
-            }
         }
         // In-edges: schemas whose postconditions entail this one's preconditions.
         let mut ins = Vec::new();
@@ -686,8 +639,7 @@ impl Memory {
         // edges are new: `add_edge`, not petgraph's `update_edge`, which scans the node's edges
         // and made loading quadratic in a schema's degree.
         let me = NodeIndex::new(id.0 as usize);
-        for t in outs {
-            let w = ChainStatics::of(&[self.schema(id), self.schema(SchemaId(t))]);
+        for (t, w) in outs {
             self.index.graph.add_edge(me, NodeIndex::new(t as usize), w);
         }
         for src in ins {
@@ -696,6 +648,35 @@ impl Memory {
                 .graph
                 .add_edge(NodeIndex::new(src as usize), me, w);
         }
+    }
+
+    /// The out-edges of schema `id` with their weights, in the order they are added: the
+    /// schemas whose preconditions its postconditions entail, found through the indexes. Reads
+    /// the memory only (a rebuild finds every schema's at once, on every core).
+    fn out_links(&self, id: SchemaId) -> Vec<(u32, ChainStatics)> {
+        let s = &self.schemas[id.0 as usize];
+        if s.generalised {
+            return Vec::new();
+        }
+        let post_obs: Vec<Observation> = s
+            .post
+            .iter()
+            .filter_map(|p| p.instantiate(&Default::default()))
+            .collect();
+        let mut outs = Vec::new();
+        if !post_obs.is_empty() {
+            for t in self.candidates_for(&post_obs, false) {
+                let ts = &self.schemas[t as usize];
+                if ts.generalised || ts.pre.is_empty() || t == id.0 {
+                    continue;
+                }
+                // A link needs the next schema to change something from here.
+                if self.leads_to(&post_obs, ts) && self.linkable(s, ts) {
+                    outs.push((t, ChainStatics::of(&[s, ts])));
+                }
+            }
+        }
+        outs
     }
 
     /// Section 2.2's link condition on the state after a schema: `t`'s preconditions hold there
@@ -1107,6 +1088,50 @@ impl Memory {
     }
 }
 
+/// The keys one schema is filed under, which depend on it alone (and on how values compare):
+/// worked out before the schema is filed, for every schema at once on a rebuild.
+struct Filing {
+    /// [`content_key`].
+    content: u64,
+    /// Each precondition's [`pattern_key`], in order.
+    pre: Vec<(PatternKey, usize)>,
+    /// A concrete schema's postcondition features, sorted, each once.
+    post: Vec<Feature>,
+    /// The shape key of a generalised schema, or of a concrete one that is not bootstrap.
+    shape: Option<String>,
+}
+
+impl Filing {
+    fn of(s: &Schema, m: &Matcher, location: &BTreeSet<String>) -> Filing {
+        Filing {
+            shape: Filing::shape(s, location),
+            ..Filing::unshaped(s, m)
+        }
+    }
+
+    /// The keys but the shape (which needs the memory's location properties).
+    fn unshaped(s: &Schema, m: &Matcher) -> Filing {
+        let post = if s.generalised {
+            Vec::new()
+        } else {
+            let mut pf: Vec<Feature> = s.post.iter().flat_map(|p| features(p, m)).collect();
+            pf.sort_unstable();
+            pf.dedup();
+            pf
+        };
+        Filing {
+            content: content_key(s),
+            pre: s.pre.iter().map(|p| pattern_key(p, m)).collect(),
+            post,
+            shape: None,
+        }
+    }
+
+    fn shape(s: &Schema, location: &BTreeSet<String>) -> Option<String> {
+        (s.generalised || !s.bootstrap).then(|| shape_key(s, location))
+    }
+}
+
 /// The value of a property that an index key holds: a constant, unless it is a number
 /// compared with a tolerance (variables and such numbers match many values).
 fn constant<'a>(t: &'a Term, m: &Matcher) -> Option<&'a Value> {
@@ -1205,6 +1230,133 @@ pub(crate) fn shape_key(s: &Schema, location: &BTreeSet<String>) -> String {
         k.push('|');
     }
     k
+}
+
+/// Reading a memory's schemas: they are parsed on this thread and handed, as they come, to a
+/// second thread that works out their filing keys (content, preconditions, features, shape),
+/// so that the two run side by side. The schemas, and what is accepted or refused, are those
+/// of `Schema`'s own `Deserialize`; the keys are those [`Filing::of`] gives.
+mod load {
+    use std::cell::RefCell;
+    use std::collections::BTreeSet;
+    use std::fmt;
+
+    use serde::Deserialize;
+    use serde::de::{self, SeqAccess, Visitor};
+
+    use super::Filing;
+    use crate::agent::schema::{Matcher, Schema};
+
+    /// The schemas of a memory, with their filing keys under the default [`Matcher`] (the
+    /// one a memory is first indexed with) and the location properties their shapes were
+    /// worked out with; `None` when they were not worked out.
+    pub(super) struct Schemas {
+        pub(super) list: Vec<Schema>,
+        pub(super) filings: Option<(Vec<Filing>, BTreeSet<String>)>,
+    }
+
+    thread_local! {
+        /// The location properties of the memory being read, when the file gives them before
+        /// its schemas (as dps writes it), for the schemas' shapes.
+        static LOCATION: RefCell<Option<BTreeSet<String>>> = const { RefCell::new(None) };
+    }
+
+    /// Reads `location_props`, and keeps a copy for the shapes of the schemas that follow.
+    pub(super) fn location_props<'de, D: de::Deserializer<'de>>(
+        d: D,
+    ) -> Result<BTreeSet<String>, D::Error> {
+        let l = BTreeSet::<String>::deserialize(d)?;
+        LOCATION.with(|c| *c.borrow_mut() = Some(l.clone()));
+        Ok(l)
+    }
+
+    /// Schemas are handed to the filing thread in batches of this many.
+    const BATCH: usize = 256;
+    /// Below this many schemas, a second thread is not worth starting.
+    pub(super) const SPLIT: usize = 4096;
+
+    impl<'de> Deserialize<'de> for Schemas {
+        fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Schemas, D::Error> {
+            d.deserialize_seq(SchemasVisitor)
+        }
+    }
+
+    struct SchemasVisitor;
+
+    impl<'de> Visitor<'de> for SchemasVisitor {
+        type Value = Schemas;
+
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a sequence")
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Schemas, A::Error> {
+            let mut list: Vec<Schema> = Vec::new();
+            // A small memory is read here alone (its keys are worked out when it is indexed).
+            while list.len() < SPLIT {
+                match seq.next_element::<Schema>()? {
+                    Some(s) => list.push(s),
+                    None => {
+                        return Ok(Schemas {
+                            list,
+                            filings: None,
+                        });
+                    }
+                }
+            }
+            let m = Matcher::default();
+            let location = LOCATION.with(|c| c.borrow_mut().take()).unwrap_or_default();
+            std::thread::scope(|scope| {
+                let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<Schema>>(16);
+                let worker = std::thread::Builder::new().spawn_scoped(scope, move || {
+                    let mut list = Vec::new();
+                    let mut filings = Vec::new();
+                    for batch in rx {
+                        for s in batch {
+                            filings.push(Filing::of(&s, &m, &location));
+                            list.push(s);
+                        }
+                    }
+                    (list, filings, location)
+                });
+                let Ok(worker) = worker else {
+                    // No second thread: read on here.
+                    while let Some(s) = seq.next_element::<Schema>()? {
+                        list.push(s);
+                    }
+                    return Ok(Schemas {
+                        list,
+                        filings: None,
+                    });
+                };
+                let mut sent = tx.send(std::mem::take(&mut list)).is_ok();
+                let mut batch = Vec::with_capacity(BATCH);
+                let read: Result<(), A::Error> = (|| {
+                    while let Some(s) = seq.next_element::<Schema>()? {
+                        batch.push(s);
+                        if batch.len() == BATCH {
+                            let full = std::mem::replace(&mut batch, Vec::with_capacity(BATCH));
+                            sent &= tx.send(full).is_ok();
+                        }
+                    }
+                    Ok(())
+                })();
+                if !batch.is_empty() {
+                    sent &= tx.send(batch).is_ok();
+                }
+                drop(tx);
+                let out = worker.join();
+                read?;
+                match out {
+                    Ok((list, filings, location)) if sent => Ok(Schemas {
+                        list,
+                        filings: Some((filings, location)),
+                    }),
+                    _ => Err(de::Error::custom("the schemas could not be read")),
+                }
+            })
+        }
+    }
 }
 
 #[cfg(test)]
@@ -1448,32 +1600,6 @@ mod tests {
     }
 
     #[test]
-    fn index_keys_hash_every_byte() {
-        // The word hash reads tails of 4, 2 and 1 bytes: strings that differ only there (or
-        // only in length) get different keys.
-        let key = |s: &str| {
-            let mut h = hasher();
-            s.hash(&mut h);
-            h.finish()
-        };
-        let words = [
-            "",
-            "a",
-            "ab",
-            "abc",
-            "abcd",
-            "abcde",
-            "abcdefg",
-            "abcdefgh",
-            "abcdefghi",
-        ];
-        let keys: BTreeSet<u64> = words.iter().map(|w| key(w)).collect();
-        assert_eq!(keys.len(), words.len());
-        assert_ne!(key("abcdefgX"), key("abcdefgY"));
-        assert_ne!(key("ab\0"), key("ab"));
-    }
-
-    #[test]
     fn pair_body_keys_tell_the_body_states_apart() {
         let mut m = Memory::default();
         m.readings.keys = Keys::PairBody;
@@ -1530,5 +1656,114 @@ mod tests {
         // Recorded once.
         m.add_succession(reach, grasp);
         assert_eq!(m.successors(reach), vec![grasp]);
+    }
+
+    /// A memory of `n` schemas as dps saves it (reach a cell, grasp there; every 500th
+    /// bootstrap, every 700th generalised), with `location_props` before the schemas or, as a
+    /// hand-edited file may have it, after them; `bad`: schema `bad` is malformed.
+    fn many_schemas(n: usize, location_first: bool, bad: Option<usize>) -> String {
+        let cell = |i: usize| ((i / 2) % 70, (i / 2) / 70);
+        let schemas: Vec<String> = (0..n)
+            .map(|i| {
+                let (x, y) = cell(i);
+                let cube = format!(r#"{{"sensor": "visual", "props": {{"colour": "red", "x": {x}, "y": {y}}}}}"#);
+                let hand = |g: f64| {
+                    format!(r#"{{"sensor": "hand", "body": true, "props": {{"grip": {g:.1}, "x": {x}, "y": {y}}}}}"#)
+                };
+                let flags = if i % 700 == 699 {
+                    r#", "generalised": true"#
+                } else if i % 500 == 0 {
+                    r#", "bootstrap": true"#
+                } else {
+                    ""
+                };
+                let (action, pre, post) = if i % 2 == 0 {
+                    (format!(r#"{{"name": "reach", "args": [{x}, {y}]}}"#), format!("[{cube}]"), format!("[{cube}, {}]", hand(0.0)))
+                } else if i % 700 == 699 {
+                    let var = r#"{"var": "x", "offset": 1}"#;
+                    (r#"{"name": "grasp"}"#.to_string(), format!(r#"[{{"sensor": "visual", "props": {{"colour": "red", "x": {var}}}}}]"#), format!("[{}]", hand(1.0)))
+                } else {
+                    (r#"{"name": "grasp"}"#.to_string(), format!("[{cube}, {}]", hand(0.0)), format!("[{cube}, {}]", hand(1.0)))
+                };
+                let pre = if bad == Some(i) { "3".to_string() } else { pre };
+                // What a reach brings about: the open hand there (`links: enable`).
+                let effects = if i % 2 == 0 { format!(r#", "effects": [{}]"#, hand(0.0)) } else { String::new() };
+                format!(
+                    r#"{{"id": {i}, "action": {action}, "pre": {pre}, "post": {post}, "activations": 1, "successes": 1, "last_run": 2{flags}{effects}}}"#
+                )
+            })
+            .collect();
+        let schemas = format!(r#""schemas": [{}]"#, schemas.join(",\n"));
+        let location = r#""location_props": ["x", "y"]"#;
+        let (a, b) = if location_first {
+            (location, schemas.as_str())
+        } else {
+            (schemas.as_str(), location)
+        };
+        format!(r#"{{"version": 1, "time": 3, {a}, {b}, "chains": [], "stats": []}}"#)
+    }
+
+    /// Everything the indexes hold, comparable (the graph as its edges, sorted).
+    fn index_parts(m: &Memory) -> impl PartialEq + std::fmt::Debug {
+        let i = &m.index;
+        let mut edges: Vec<(usize, usize, ChainStatics)> = i
+            .graph
+            .raw_edges()
+            .iter()
+            .map(|e| (e.source().index(), e.target().index(), e.weight))
+            .collect();
+        edges.sort_by_key(|e| (e.0, e.1));
+        (
+            (i.pre_key.clone(), i.filed_names.clone(), i.no_pre.clone()),
+            (i.post.clone(), i.by_content.clone()),
+            (i.by_shape.clone(), i.general_by_shape.clone()),
+            format!("{edges:?}"),
+        )
+    }
+
+    #[test]
+    fn a_large_memory_read_on_two_threads_is_indexed_as_one_schema_after_another() {
+        let n = load::SPLIT + 904;
+        let text = many_schemas(n, true, None);
+        // Read on two threads (the keys worked out while reading), and rebuilt afterwards.
+        let read: Memory = serde_json::from_str(&text).expect("loads");
+        assert_eq!(read.schemas().len(), n);
+        let mut rebuilt = read.clone();
+        rebuilt.reindex(Matcher::default());
+        // Filed and linked one schema at a time, as a learning agent does.
+        let mut added = Memory::new(read.location_props.clone());
+        for s in read.schemas() {
+            added.add(s.clone());
+        }
+        assert!(
+            read.index.graph.edge_count() > n / 3,
+            "{}",
+            read.index.graph.edge_count()
+        );
+        assert!(!read.index.by_shape.is_empty() && !read.index.general_by_shape.is_empty());
+        assert_eq!(index_parts(&read), index_parts(&rebuilt));
+        assert_eq!(index_parts(&read), index_parts(&added));
+        // The location properties after the schemas: the shapes are worked out again.
+        let late: Memory = serde_json::from_str(&many_schemas(n, false, None)).expect("loads");
+        assert_eq!(index_parts(&late), index_parts(&read));
+        // Through a JSON value (as `memory_file` reads a file).
+        let value: serde_json::Value = serde_json::from_str(&text).expect("json");
+        let via: Memory = serde_json::from_value(value).expect("loads");
+        assert_eq!(index_parts(&via), index_parts(&read));
+        assert_eq!(via.schemas(), read.schemas());
+    }
+
+    #[test]
+    fn a_large_memory_with_a_malformed_schema_is_an_error() {
+        for bad in [10, load::SPLIT + 300] {
+            let text = many_schemas(load::SPLIT + 904, true, Some(bad));
+            let e = serde_json::from_str::<Memory>(&text)
+                .err()
+                .map(|e| e.to_string());
+            assert!(
+                e.as_deref().is_some_and(|e| e.contains("invalid type")),
+                "schema {bad}: {e:?}"
+            );
+        }
     }
 }

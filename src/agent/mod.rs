@@ -8,6 +8,8 @@
 //! every reading of the paper this module makes.
 
 pub mod adapt;
+#[cfg(test)]
+mod aim_check;
 pub mod config;
 pub mod excitation;
 mod generalise;
@@ -19,6 +21,7 @@ pub mod plan;
 #[cfg(test)]
 mod reference;
 pub mod schema;
+mod step_hash;
 mod transfer;
 
 use std::cell::RefCell;
@@ -28,11 +31,14 @@ use serde::Serialize;
 
 use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
 pub use config::AgentConfig;
-use config::{Aim, ChainDepth, ChainScore, Conditions, Failure, GeneralisedStats, Links, Ties};
+use config::{
+    Aim, ChainDepth, ChainScore, Conditions, Failure, GeneralisedStats, Links, Success, Ties,
+};
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
 use schema::{ActionTemplate, Binding, ChainId, Matcher, Pattern, Schema, SchemaId};
+use step_hash::StepMap;
 
 /// Whether a step ran one schema or a chain.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -143,12 +149,15 @@ struct Scored {
 }
 
 /// Objects by the values of some properties: values → positions in the scene, ascending.
-type Places = HashMap<Vec<Value>, Vec<usize>>;
+type Places = StepMap<Vec<Value>, Vec<usize>>;
 
 /// The property values a world state shows, per sensor: a concrete pattern value no
 /// observation has rules a condition out without matching it (issue 9: a learned schema's
 /// postconditions are the whole world, and are checked against it for every candidate).
-struct Present<'a>(Option<HashSet<(&'a str, bool, &'a str, &'a Value)>>);
+struct Present<'a>(Option<StepSet<(&'a str, bool, &'a str, &'a Value)>>);
+
+/// A set a step builds and drops (see `step_hash`).
+type StepSet<T> = HashSet<T, std::hash::BuildHasherDefault<step_hash::StepHasher>>;
 
 impl<'a> Present<'a> {
     /// Without a numeric tolerance ≅ compares values exactly, so a set lookup decides; with
@@ -207,11 +216,51 @@ fn holds_exactly(pats: &[Pattern], ws: &[Observation]) -> bool {
     })
 }
 
+/// The paths a chain search found, in order, in one buffer (a step finds up to
+/// `chain_budget` of them: one allocation each was a tenth of the search).
+#[derive(Default)]
+struct Paths {
+    flat: Vec<SchemaId>,
+    /// Each path's range in `flat`, and the sum of its link weights.
+    spans: Vec<(usize, usize, ChainStatics)>,
+}
+
+impl Paths {
+    fn len(&self) -> usize {
+        self.spans.len()
+    }
+
+    fn push(&mut self, path: &[SchemaId], sum: ChainStatics) {
+        let from = self.flat.len();
+        self.flat.extend_from_slice(path);
+        self.spans.push((from, self.flat.len(), sum));
+    }
+}
+
 /// See `Agent::fixed_calls`: the calls by schema id, and how many schemas have been looked at.
+/// Indexed by the id (ids are positions in the memory), so that the thousands of lookups a
+/// step makes hash nothing.
 #[derive(Clone, Debug, Default)]
 struct FixedCalls {
-    calls: HashMap<SchemaId, Option<ActionCall>>,
+    /// `None`: not a schema without preconditions (or not looked at); `Some(None)`: one
+    /// whose call the body cannot take.
+    calls: Vec<Option<Option<ActionCall>>>,
     scanned: usize,
+}
+
+impl FixedCalls {
+    /// The cached call of schema `id`, if it has no preconditions.
+    fn get(&self, id: SchemaId) -> Option<&Option<ActionCall>> {
+        self.calls.get(id.0 as usize)?.as_ref()
+    }
+
+    fn insert(&mut self, id: SchemaId, call: Option<ActionCall>) {
+        let at = id.0 as usize;
+        if self.calls.len() <= at {
+            self.calls.resize(at + 1, None);
+        }
+        self.calls[at] = Some(call);
+    }
 }
 
 /// The objects of a world state and where the body is, for aiming actions.
@@ -225,6 +274,25 @@ struct Scene<'a> {
     /// Keyed by the property names, in order; a step asks for one or two sets of names, so
     /// a list is searched without building a key.
     by_place: RefCell<Vec<(Vec<String>, Places)>>,
+    /// Per action of the body, which arguments aim it (see [`AimPlan`]), worked out once per
+    /// step instead of once per call: bootstrap reaches, one per cell, are thousands of calls
+    /// (issue 9).
+    plans: Vec<(String, AimPlan)>,
+    /// The objects where the body is, for every action without location arguments (the same
+    /// for all of them in a step; built on first use).
+    at_body: std::cell::OnceCell<Vec<&'a Observation>>,
+}
+
+/// How one action of the body is aimed in a step (exactly as [`Agent::targets_in`] reads
+/// its parameters): the observed parameter names, sorted (the last of a repeated name
+/// wins), with the position of the argument each takes its value from.
+struct AimPlan {
+    /// The parameter count: a call with another number of arguments takes the slow path.
+    params: usize,
+    keys: Vec<String>,
+    args: Vec<usize>,
+    /// `args` is `0, 1, …, params - 1`: the call's arguments are the place as they are.
+    identity: bool,
 }
 
 /// Two excitations closer than this are equal (winner-takes-all ties, Alg. 1 line 42).
@@ -390,11 +458,24 @@ impl Agent {
     fn score_all(&mut self, ws: &[Observation], now: u64) -> Vec<Scored> {
         let mut out = Vec::new();
         self.cache_fixed_calls();
-        let applicable = self.applicable(ws);
+        let applicable = self.applicable_owned(ws);
+        let starts: Vec<SchemaId> = applicable.iter().map(|(id, _, _)| *id).collect();
         // Chains first (this registers new ones in memory), then score everything.
-        let mut chain_ids = self.find_chains(&applicable, now);
-        chain_ids.extend(self.find_chains_of_chains(&applicable, now));
+        let mut chain_ids = self.find_chains(&starts, now);
+        chain_ids.extend(self.find_chains_of_chains(&starts, now));
         let general = self.bound_general_chains(ws);
+        // A fixed call is the one `fixed_calls` holds: borrowed now, cloned only if it is
+        // scored (issue 9: thousands of bootstrap reaches a step).
+        let applicable: Vec<(SchemaId, &Binding, &ActionCall)> = applicable
+            .iter()
+            .filter_map(|(id, b, call)| {
+                let call = match call {
+                    Some(c) => c,
+                    None => self.fixed_calls.get(*id)?.as_ref()?,
+                };
+                Some((*id, b, call))
+            })
+            .collect();
         let ctx = Ctx {
             readings: self.config.readings,
             weights: self.config.weights,
@@ -416,17 +497,22 @@ impl Agent {
             self.config.readings.aim == Aim::Pair && aimed.iter().any(|(t, _)| !t.is_empty());
         // Of the applicable schemas for one action call, only the most specific (most
         // preconditions) speaks for it: it describes the present context best (docs/model.md).
-        let mut specificity: BTreeMap<&ActionCall, usize> = BTreeMap::new();
-        for (id, _, call) in &applicable {
+        // Schemas with the same call have the same targets, so the ones left out for aiming
+        // at nothing are left out together and need not be counted here.
+        let mut specificity: StepMap<&ActionCall, usize> = StepMap::default();
+        for ((id, _, call), (targets, _)) in applicable.iter().zip(aimed.iter()) {
+            if any_aimed && targets.is_empty() {
+                continue;
+            }
             let n = self.memory.schema(*id).pre.len();
-            let e = specificity.entry(call).or_insert(n);
+            let e = specificity.entry(*call).or_insert(n);
             *e = (*e).max(n);
         }
         for ((id, binding, call), (targets, located)) in applicable.iter().zip(aimed.iter()) {
             if any_aimed && targets.is_empty() {
                 continue;
             }
-            if self.memory.schema(*id).pre.len() < specificity.get(call).copied().unwrap_or(0) {
+            if self.memory.schema(*id).pre.len() < specificity.get(*call).copied().unwrap_or(0) {
                 continue;
             }
             let s = self.memory.schema(*id);
@@ -441,22 +527,25 @@ impl Agent {
             out.push(Scored {
                 pick: Pick::Schema {
                     id: *id,
-                    binding: binding.clone(),
-                    call: call.clone(),
+                    binding: (*binding).clone(),
+                    call: (*call).clone(),
                 },
                 scores,
                 len: 1,
             });
         }
         // Whether a schema's postconditions already hold, memoised per last member.
-        let mut holds: BTreeMap<SchemaId, bool> = BTreeMap::new();
+        let mut holds: StepMap<SchemaId, bool> = StepMap::default();
         // `chain: eq8`: each member's object part, memoised per (member, first or not).
         let eq8 = matches!(
             self.config.readings.chain,
             ChainScore::Eq8 | ChainScore::Eq8Max
         );
         let best_member = self.config.readings.chain == ChainScore::Eq8Max;
-        let mut parts: BTreeMap<(SchemaId, bool), Option<excitation::ObjectPart>> = BTreeMap::new();
+        let mut parts: StepMap<(SchemaId, bool), Option<excitation::ObjectPart>> =
+            StepMap::default();
+        // One buffer for every chain's members (a chain is scored from them, then dropped).
+        let mut members: Vec<&Schema> = Vec::new();
         for (cid, statics) in chain_ids {
             let c = self.memory.chain(cid);
             let Some(&last) = c.members.last() else {
@@ -475,7 +564,8 @@ impl Agent {
             if done {
                 continue;
             }
-            let members: Vec<&Schema> = c.members.iter().map(|m| self.memory.schema(*m)).collect();
+            members.clear();
+            members.extend(c.members.iter().map(|m| self.memory.schema(*m)));
             let object = eq8.then(|| {
                 combine_parts(
                     members.iter().enumerate().map(|(i, m)| {
@@ -624,11 +714,23 @@ impl Agent {
     /// Schemas whose preconditions the world state satisfies, with their bindings and the
     /// concrete action they would send (calls the body cannot take are left out).
     fn applicable(&self, ws: &[Observation]) -> Vec<(SchemaId, Binding, ActionCall)> {
+        self.applicable_owned(ws)
+            .into_iter()
+            .filter_map(|(id, b, call)| {
+                let call = call.or_else(|| self.fixed_calls.get(id).cloned().flatten())?;
+                Some((id, b, call))
+            })
+            .collect()
+    }
+
+    /// [`Agent::applicable`] for a selection step: a schema's call is `None` when it is its
+    /// fixed call (`fixed_calls`), which is then not cloned. Same schemas, same order.
+    fn applicable_owned(&self, ws: &[Observation]) -> Vec<(SchemaId, Binding, Option<ActionCall>)> {
         let mut out = Vec::new();
         for sid in self.memory.candidates_for(ws, true) {
-            if let Some(call) = self.fixed_calls.calls.get(&SchemaId(sid)) {
-                if let Some(call) = call {
-                    out.push((SchemaId(sid), Binding::default(), call.clone()));
+            if let Some(call) = self.fixed_calls.get(SchemaId(sid)) {
+                if call.is_some() {
+                    out.push((SchemaId(sid), Binding::default(), None));
                 }
                 continue;
             }
@@ -638,7 +740,7 @@ impl Agent {
                 if let Some(call) = s.action.instantiate(&b)
                     && self.callable(&call)
                 {
-                    out.push((s.id, b, call));
+                    out.push((s.id, b, Some(call)));
                 }
             }
         }
@@ -654,7 +756,7 @@ impl Agent {
                     .action
                     .instantiate(&Binding::default())
                     .filter(|c| self.callable(c));
-                self.fixed_calls.calls.insert(s.id, call);
+                self.fixed_calls.insert(s.id, call);
             }
         }
         self.fixed_calls.scanned = schemas.len();
@@ -707,15 +809,117 @@ impl Agent {
                 }
             }
         }
+        let plans = self
+            .spec
+            .actions
+            .iter()
+            .map(|a| {
+                let mut want: BTreeMap<&str, usize> = BTreeMap::new();
+                for (i, p) in a.params.iter().enumerate() {
+                    if observed.contains(p.name.as_str()) {
+                        want.insert(p.name.as_str(), i);
+                    }
+                }
+                let keys: Vec<String> = want.keys().map(|k| k.to_string()).collect();
+                let args: Vec<usize> = want.values().copied().collect();
+                let identity =
+                    args.len() == a.params.len() && args.iter().enumerate().all(|(i, &a)| i == a);
+                let plan = AimPlan {
+                    params: a.params.len(),
+                    keys,
+                    args,
+                    identity,
+                };
+                (a.name.clone(), plan)
+            })
+            .collect();
         Scene {
             objects,
             observed,
             body_at,
             by_place: RefCell::default(),
+            plans,
+            at_body: std::cell::OnceCell::new(),
         }
     }
 
+    /// The objects observed with these values of these properties, in order (`Places`,
+    /// built on first use per set of names).
+    fn objects_at<'a>(scene: &Scene<'a>, keys: &[String], vals: &[Value]) -> Vec<&'a Observation> {
+        let mut by_place = scene.by_place.borrow_mut();
+        let at = match by_place.iter().position(|(k, _)| k[..] == *keys) {
+            Some(at) => at,
+            None => {
+                let mut places: Places = StepMap::default();
+                for (i, o) in scene.objects.iter().enumerate() {
+                    let vals: Option<Vec<Value>> =
+                        keys.iter().map(|k| o.props.get(k).cloned()).collect();
+                    if let Some(vals) = vals {
+                        places.entry(vals).or_default().push(i);
+                    }
+                }
+                by_place.push((keys.to_vec(), places));
+                by_place.len() - 1
+            }
+        };
+        by_place[at].1.get(vals).map_or_else(Vec::new, |ix| {
+            ix.iter().map(|&i| scene.objects[i]).collect()
+        })
+    }
+
+    /// [`Agent::targets_in`] without a numeric tolerance, from the step's [`AimPlan`]s: no
+    /// map or key is built per call. `None` when the call does not fit its action's plan
+    /// (another number of arguments); the caller then takes the general path.
+    fn targets_planned<'a>(
+        &self,
+        call: &ActionCall,
+        scene: &Scene<'a>,
+    ) -> Option<(Vec<&'a Observation>, bool)> {
+        let plan = scene
+            .plans
+            .iter()
+            .find(|(n, _)| *n == call.name)
+            .map(|(_, p)| p);
+        let Some(plan) = plan.filter(|p| !p.keys.is_empty()) else {
+            // No location argument observed (or no such action): aimed where the body is.
+            if scene.body_at.is_empty() {
+                return None;
+            }
+            let t = scene.at_body.get_or_init(|| {
+                let keys: Vec<String> = scene.body_at.keys().cloned().collect();
+                let vals: Vec<Value> = scene.body_at.values().cloned().collect();
+                Agent::objects_at(scene, &keys, &vals)
+            });
+            return Some((t.clone(), false));
+        };
+        if call.args.len() != plan.params {
+            return None;
+        }
+        let t = if plan.identity {
+            Agent::objects_at(scene, &plan.keys, &call.args)
+        } else {
+            let vals: Vec<Value> = plan.args.iter().map(|&i| call.args[i].clone()).collect();
+            Agent::objects_at(scene, &plan.keys, &vals)
+        };
+        Some((t, true))
+    }
+
     fn targets_in<'a>(&self, call: &ActionCall, scene: &Scene<'a>) -> (Vec<&'a Observation>, bool) {
+        if !self.matcher.tolerant()
+            && let Some(t) = self.targets_planned(call, scene)
+        {
+            return t;
+        }
+        self.targets_general(call, scene)
+    }
+
+    /// [`Agent::targets_in`] read directly off the action's parameters (the definition; the
+    /// planned path must agree with it, `aim_check.rs`).
+    fn targets_general<'a>(
+        &self,
+        call: &ActionCall,
+        scene: &Scene<'a>,
+    ) -> (Vec<&'a Observation>, bool) {
         let mut want: BTreeMap<&str, &Value> = BTreeMap::new();
         if let Some(a) = self.spec.action(&call.name) {
             for (p, v) in a.params.iter().zip(&call.args) {
@@ -733,32 +937,9 @@ impl Agent {
         }
         if !self.matcher.tolerant() {
             // Exactly the objects the filter below keeps, in the same order.
-            let mut by_place = scene.by_place.borrow_mut();
-            let at = match by_place
-                .iter()
-                .position(|(k, _)| k.iter().map(String::as_str).eq(want.keys().copied()))
-            {
-                Some(at) => at,
-                None => {
-                    let keys: Vec<String> = want.keys().map(|k| k.to_string()).collect();
-                    let mut places: Places = HashMap::new();
-                    for (i, o) in scene.objects.iter().enumerate() {
-                        let vals: Option<Vec<Value>> =
-                            keys.iter().map(|k| o.props.get(k).cloned()).collect();
-                        if let Some(vals) = vals {
-                            places.entry(vals).or_default().push(i);
-                        }
-                    }
-                    by_place.push((keys, places));
-                    by_place.len() - 1
-                }
-            };
-            let places = &by_place[at].1;
+            let keys: Vec<String> = want.keys().map(|k| k.to_string()).collect();
             let vals: Vec<Value> = want.values().map(|v| (*v).clone()).collect();
-            let t = places.get(&vals).map_or_else(Vec::new, |ix| {
-                ix.iter().map(|&i| scene.objects[i]).collect()
-            });
-            return (t, located);
+            return (Agent::objects_at(scene, &keys, &vals), located);
         }
         let t: Vec<&Observation> = scene
             .objects
@@ -778,20 +959,17 @@ impl Agent {
     /// Alg. 2 as a path search on the pre/post graph: every path of 2..=chain_limit schemas
     /// from a schema applicable now ends in a target state (its last schema's postconditions).
     /// New paths are registered as chains; chains that failed last step sit this one out.
-    fn find_chains(
-        &mut self,
-        applicable: &[(SchemaId, Binding, ActionCall)],
-        now: u64,
-    ) -> Vec<(ChainId, ChainStatics)> {
+    fn find_chains(&mut self, applicable: &[SchemaId], now: u64) -> Vec<(ChainId, ChainStatics)> {
         let limit = self.config.chain_limit;
-        let mut paths: Vec<(Vec<SchemaId>, ChainStatics)> = Vec::new();
+        let mut paths = Paths::default();
         let starts: BTreeSet<SchemaId> = applicable
             .iter()
-            .filter(|(id, _, _)| !self.memory.schema(*id).generalised)
-            .map(|(id, _, _)| *id)
+            .filter(|id| !self.memory.schema(**id).generalised)
+            .copied()
             .collect();
         let budget = self.config.readings.chain_budget as usize;
         if limit >= 2 {
+            let mut links = StepMap::default();
             for s in starts {
                 if paths.len() >= budget {
                     break;
@@ -800,8 +978,8 @@ impl Agent {
                 self.extend_paths(
                     &mut path,
                     ChainStatics::default(),
-                    limit,
-                    budget,
+                    (limit, budget),
+                    &mut links,
                     &mut paths,
                 );
             }
@@ -814,8 +992,9 @@ impl Agent {
         let by_actions =
             self.config.readings.failure == Failure::Actions && !self.failed_actions.is_empty();
         let mut ids = Vec::with_capacity(paths.len());
-        for (p, st) in paths {
-            let c = self.memory.chain_for(&p);
+        for &(from, to, st) in &paths.spans {
+            let p = &paths.flat[from..to];
+            let c = self.memory.chain_for(p);
             if self.memory.chain(c).failed_at.is_some_and(recent) {
                 continue;
             }
@@ -834,19 +1013,25 @@ impl Agent {
     }
 
     /// Depth-first over the graph, carrying the sum of the link weights (the chain's Diff).
+    /// `links` memoises each schema's out-links for the search (the graph does not change
+    /// while it runs, and a schema is reached by many paths).
     fn extend_paths(
         &self,
         path: &mut Vec<SchemaId>,
         sum: ChainStatics,
-        limit: usize,
-        budget: usize,
-        out: &mut Vec<(Vec<SchemaId>, ChainStatics)>,
+        (limit, budget): (usize, usize),
+        links: &mut StepMap<SchemaId, std::rc::Rc<[(SchemaId, ChainStatics)]>>,
+        out: &mut Paths,
     ) {
         if path.len() >= limit {
             return;
         }
         let Some(&last) = path.last() else { return };
-        for (next, w) in self.memory.links(last) {
+        let next_links = links
+            .entry(last)
+            .or_insert_with(|| self.memory.links(last).into())
+            .clone();
+        for &(next, w) in next_links.iter() {
             if out.len() >= budget {
                 return;
             }
@@ -854,8 +1039,8 @@ impl Agent {
                 continue;
             }
             path.push(next);
-            out.push((path.clone(), sum + w));
-            self.extend_paths(path, sum + w, limit, budget, out);
+            out.push(path, sum + w);
+            self.extend_paths(path, sum + w, (limit, budget), links, out);
             path.pop();
         }
     }
@@ -1074,8 +1259,18 @@ impl Agent {
         now: u64,
     ) -> (bool, Vec<SchemaId>) {
         let s = self.memory.schema(id);
-        let success =
-            holds_exactly(&s.post, after) || self.matcher.satisfied(&s.post, after, binding);
+        let success = match self.config.readings.success {
+            // What it brought about came about again, and what it changed or removed is gone
+            // (docs/model.md, "Success"); a bystander that differs is no failure.
+            Success::Effects if !s.effects.is_empty() => {
+                self.matcher.satisfied(&s.effects, after, binding)
+                    && s.pre
+                        .iter()
+                        .filter(|p| !p.body && !s.post.contains(p))
+                        .all(|p| p.instantiate(binding).is_none_or(|o| !after.contains(&o)))
+            }
+            _ => holds_exactly(&s.post, after) || self.matcher.satisfied(&s.post, after, binding),
+        };
         // The schema's focus as observed afterwards: it appeared in a schema (eq. 3).
         let mut featured: Vec<Observation> = after
             .iter()

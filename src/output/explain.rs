@@ -133,17 +133,23 @@ pub struct Context<'a> {
 }
 
 /// Each chain's `Diff` (Σ over its links of the observations that differ between `pre(s_i)`
-/// and `post(s_{i+1})`), as the agent computes it.
+/// and `post(s_{i+1})`, counted as the memory's `diff` reading says), as the agent computes it.
 pub fn chain_diffs(memory: &crate::agent::Memory) -> BTreeMap<String, u32> {
+    let changed = memory.readings.diff == crate::agent::config::Diff::Changed;
     memory
         .chains()
         .iter()
         .map(|c| {
             let members: Vec<&crate::agent::schema::Schema> =
                 c.members.iter().map(|m| memory.schema(*m)).collect();
+            let st = crate::agent::excitation::ChainStatics::of(&members);
             (
                 c.id.to_string(),
-                crate::agent::excitation::ChainStatics::of(&members).paper_diff,
+                if changed {
+                    st.changed_diff
+                } else {
+                    st.paper_diff
+                },
             )
         })
         .collect()
