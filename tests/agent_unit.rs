@@ -342,3 +342,60 @@ fn effects_success_ignores_a_bystander_that_moved() {
         assert_eq!(again.success, expect, "{success:?}");
     }
 }
+
+#[test]
+fn predicted_bootstrap_links_start_a_chain_from_the_reset_world() {
+    // Reach 1 3 (a bootstrap schema: it predicts only the hand at 1, 3), then grasp the cube:
+    // a learned grasp whose preconditions are the cube and the open hand at 1, 3. After the
+    // hand is put back open and empty at 0, 0, `bootstrap_links: predicted` writes the reach's
+    // prediction over the present world, where the learned grasp applies, so the chain
+    // reach 1 3 → grasp (the bootstrap reach first) is a candidate; by the graph alone
+    // (`graph`) there is no such chain (the learned reach starts one either way).
+    use dps::agent::config::{AgentConfig, BootstrapLinks, Conditions, Links};
+    for (links, expect) in [
+        (BootstrapLinks::Graph, false),
+        (BootstrapLinks::Predicted, true),
+    ] {
+        let (mut g, cfg) = common::exp2();
+        let reach = common::reach_bootstrap(5, 5)
+            .into_iter()
+            .find(|b| b.action.to_string() == "reach 1 3")
+            .unwrap();
+        let mut cfg = AgentConfig {
+            bootstrap: vec![reach, common::plain("grasp")],
+            ..cfg
+        };
+        cfg.readings.conditions = Conditions::Focus;
+        cfg.readings.links = Links::Enable;
+        cfg.readings.bootstrap_links = links;
+        let mut a = Agent::new(cfg, g.spec().clone());
+        let first = a.step(&mut g).unwrap();
+        assert_eq!(first.actions[0].to_string(), "reach 1 3");
+        let second = a.step(&mut g).unwrap();
+        assert_eq!(second.actions[0].to_string(), "grasp");
+        assert!(second.success, "the cube is in the hand");
+        assert_eq!(second.learned.len(), 1, "{:?}", second.learned);
+        g.reset_hand((0, 0));
+        let grasp = dps::agent::schema::SchemaId(second.learned[0][1..].parse().unwrap());
+        let third = a.step(&mut g).unwrap();
+        // The chains from the bootstrap reach (s0) to the learned grasp.
+        let from_bootstrap: Vec<_> = third
+            .candidates
+            .iter()
+            .filter(|c| c.kind == dps::agent::StepKind::Chain)
+            .filter(|c| {
+                let id = dps::agent::schema::ChainId(c.id[1..].parse().unwrap());
+                a.memory().chain(id).members[..] == [dps::agent::schema::SchemaId(0), grasp]
+            })
+            .collect();
+        assert_eq!(
+            !from_bootstrap.is_empty(),
+            expect,
+            "{links:?}: {:?}",
+            third.candidates
+        );
+        if expect {
+            assert_eq!(from_bootstrap[0].actions, ["reach 1 3", "grasp"]);
+        }
+    }
+}

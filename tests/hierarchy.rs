@@ -33,7 +33,7 @@ fn spans(memory: &Value, id: &str) -> Option<Vec<(usize, usize)>> {
 
 #[test]
 fn a_motor_program_is_one_step_of_a_longer_chain_and_runs_unchecked_inside() {
-    let (steps, memory) = run("4", "2");
+    let (steps, memory) = run("12", "2");
     let long: Vec<&Value> = steps
         .iter()
         .filter(|s| s["kind"] == "chain" && s["members"].as_array().is_some_and(|m| m.len() > 5))
@@ -81,7 +81,7 @@ fn a_motor_program_is_one_step_of_a_longer_chain_and_runs_unchecked_inside() {
 
 #[test]
 fn with_depth_one_no_chain_is_longer_than_five() {
-    let (steps, memory) = run("4", "1");
+    let (steps, memory) = run("12", "1");
     assert!(
         steps
             .iter()
@@ -92,7 +92,7 @@ fn with_depth_one_no_chain_is_longer_than_five() {
 
 #[test]
 fn a_hand_edited_memory_with_bad_ranges_and_successions_loads() {
-    let (_, mut memory) = run("4", "2");
+    let (_, mut memory) = run("12", "2");
     // A range past the end of any chain (its sum does not fit in 32 bits), a range on a chain
     // that does not exist, and successions of schemas that do not exist.
     memory["programs"] = serde_json::json!([

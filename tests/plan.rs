@@ -50,8 +50,10 @@ fn plan_from_the_reset_world_is_reach_grasp_reach_release() {
     );
     let schemas = v["schemas"].as_array().cloned().unwrap_or_default();
     assert_eq!(schemas.len(), 4);
-    // Every step is a learned schema (the bootstrap ones are s0..s26 in this world).
-    for s in &schemas {
+    // After the first reach, every step is a learned schema (the bootstrap ones are s0..s26
+    // in this world); the reach may be the bootstrap one, whose prediction (the hand at the
+    // cube) the learned grasp follows (`bootstrap_links: predicted`).
+    for s in &schemas[1..] {
         let n: u32 = s.as_str().unwrap_or("s0")[1..].parse().unwrap_or(0);
         assert!(n >= 27, "{s} is a bootstrap schema");
     }

@@ -91,7 +91,31 @@ fn the_chain_learned_at_one_place_is_bound_at_another() {
 
 #[test]
 fn concrete_chains_never_leave_the_place_they_were_learned() {
+    // A chain may start with the bootstrap reach to the new place (`bootstrap_links:
+    // predicted` links its prediction to what can follow it there), but no learned member of
+    // a concrete chain is ever bound to it: `reach 0 3` is at most a chain's first action.
     let (steps, _) = run("1", &["--set", "chain_members=concrete"], "concrete");
+    for s in stage(&steps, "elsewhere") {
+        for c in s["candidates"].as_array().into_iter().flatten() {
+            if c["kind"] == "chain" {
+                assert!(
+                    !actions(c).iter().skip(1).any(|a| a == "reach 0 3"),
+                    "a concrete chain reaches the new place: {c}"
+                );
+            }
+        }
+    }
+    // With the graph's links only, no chain goes there at all.
+    let (steps, _) = run(
+        "1",
+        &[
+            "--set",
+            "chain_members=concrete",
+            "--set",
+            "bootstrap_links=graph",
+        ],
+        "concrete-graph",
+    );
     for s in stage(&steps, "elsewhere") {
         for c in s["candidates"].as_array().into_iter().flatten() {
             if c["kind"] == "chain" {

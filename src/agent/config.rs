@@ -120,6 +120,10 @@ switch! {
         /// As `pair`, but a schema aimed at nothing (a reach into an empty cell, a push beside
         /// a crate) always competes, on its λ alone (its object part is 0).
         Open = "open",
+        /// As `pair`, but an action without location arguments (a push, a press) where the
+        /// body is at no object competes, on its λ alone: the hand beside the crate can push
+        /// it. A reach into an empty cell still does not.
+        Here = "here",
         /// Every perceived object, as the authors' code does.
         Scene = "scene",
     }
@@ -289,6 +293,20 @@ switch! {
 }
 
 switch! {
+    /// What a chain may take after a bootstrap schema (section 2.2's links, for the schemas
+    /// the agent starts with): a bootstrap schema predicts only what its action sets
+    /// (`reach 1 3`: the hand at 1, 3), so by its postconditions it links to almost nothing.
+    BootstrapLinks {
+        /// Only the pre/post graph's links.
+        Graph = "graph",
+        /// Also the schemas its prediction written over the present state would let run (as
+        /// `dps plan` predicts it): reaching the cube links to the learned grasp of the cube,
+        /// so a chain can start from the world as it is after a reset.
+        Predicted = "predicted",
+    }
+}
+
+switch! {
     /// Which schemas chains are made of (the paper's future work, section 4: "chains with
     /// generalized schemas, so that the chains can be utilized with novel objects and in
     /// different situations").
@@ -365,6 +383,8 @@ pub struct Readings {
     pub success: Success,
     #[serde(default = "default_diff")]
     pub diff: Diff,
+    #[serde(default = "default_bootstrap_links")]
+    pub bootstrap_links: BootstrapLinks,
 }
 
 /// A `--set`/`model { }` problem, in words.
@@ -400,6 +420,7 @@ impl Readings {
         chain_depth: ChainDepth::One,
         success: Success::Post,
         diff: Diff::Both,
+        bootstrap_links: BootstrapLinks::Graph,
     };
 
     /// The authors' implementation.
@@ -425,6 +446,7 @@ impl Readings {
         chain_depth: ChainDepth::One,
         success: Success::Post,
         diff: Diff::Both,
+        bootstrap_links: BootstrapLinks::Graph,
     };
 
     /// The default: the paper's equations with the readings chosen on the world suite.
@@ -438,11 +460,13 @@ impl Readings {
         chain_budget: 2_000,
         chain_members: ChainMembers::Generalised,
         generalised_stats: GeneralisedStats::Bound,
+        diff: Diff::Changed,
+        bootstrap_links: BootstrapLinks::Predicted,
         ..Readings::PAPER
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 21] = [
+    pub const NAMES: [&'static str; 22] = [
         "similarity",
         "aim",
         "object_term",
@@ -464,6 +488,7 @@ impl Readings {
         "chain_depth",
         "success",
         "diff",
+        "bootstrap_links",
     ];
 
     /// The values a switch takes (`sit_out` takes a whole number of steps).
@@ -490,6 +515,7 @@ impl Readings {
             "chain_depth" => ChainDepth::NAMES,
             "success" => Success::NAMES,
             "diff" => Diff::NAMES,
+            "bootstrap_links" => BootstrapLinks::NAMES,
             _ => return None,
         })
     }
@@ -518,6 +544,7 @@ impl Readings {
             "chain_depth" => self.chain_depth.name().into(),
             "success" => self.success.name().into(),
             "diff" => self.diff.name().into(),
+            "bootstrap_links" => self.bootstrap_links.name().into(),
             _ => return None,
         })
     }
@@ -599,6 +626,11 @@ impl Readings {
             "chain_depth" => pick(ChainDepth::from_name(value), &mut self.chain_depth, bad),
             "success" => pick(Success::from_name(value), &mut self.success, bad),
             "diff" => pick(Diff::from_name(value), &mut self.diff, bad),
+            "bootstrap_links" => pick(
+                BootstrapLinks::from_name(value),
+                &mut self.bootstrap_links,
+                bad,
+            ),
             _ => pick(Links::from_name(value), &mut self.links, bad),
         }
     }
@@ -625,6 +657,11 @@ fn default_success() -> Success {
 /// Before the switch existed, Diff counted both ways.
 fn default_diff() -> Diff {
     Diff::Both
+}
+
+/// Before the switch existed, chains followed the graph's links only.
+fn default_bootstrap_links() -> BootstrapLinks {
+    BootstrapLinks::Graph
 }
 
 fn default_chain_depth() -> ChainDepth {

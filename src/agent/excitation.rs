@@ -391,7 +391,7 @@ pub fn score_schema(
 ) -> Scores {
     let scene: Vec<&Observation>;
     let objects = match ctx.readings.aim {
-        Aim::Pair | Aim::Open => targets,
+        Aim::Pair | Aim::Open | Aim::Here => targets,
         Aim::Scene => {
             scene = ctx.ws.iter().filter(|o| !o.body).collect();
             &scene[..]

@@ -679,6 +679,23 @@ impl Memory {
         outs
     }
 
+    /// `bootstrap_links: predicted`: the link `s → t` (and its weight) when `predicted` is the
+    /// state bootstrap schema `s` is expected to bring about from the present one.
+    pub(crate) fn predicted_link(
+        &self,
+        s: SchemaId,
+        t: SchemaId,
+        predicted: &[Observation],
+    ) -> Option<ChainStatics> {
+        let (ss, ts) = (self.schema(s), self.schema(t));
+        (s != t
+            && !ts.generalised
+            && !ts.pre.is_empty()
+            && self.leads_to(predicted, ts)
+            && self.linkable(ss, ts))
+        .then(|| ChainStatics::of(&[ss, ts]))
+    }
+
     /// Section 2.2's link condition on the state after a schema: `t`'s preconditions hold there
     /// and `t` would still change something.
     fn leads_to(&self, post: &[Observation], t: &Schema) -> bool {

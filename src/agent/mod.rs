@@ -32,7 +32,8 @@ use serde::Serialize;
 use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
 pub use config::AgentConfig;
 use config::{
-    Aim, ChainDepth, ChainScore, Conditions, Failure, GeneralisedStats, Links, Success, Ties,
+    Aim, BootstrapLinks, ChainDepth, ChainScore, Conditions, Failure, GeneralisedStats, Links,
+    Success, Ties,
 };
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
@@ -460,8 +461,10 @@ impl Agent {
         self.cache_fixed_calls();
         let applicable = self.applicable_owned(ws);
         let starts: Vec<SchemaId> = applicable.iter().map(|(id, _, _)| *id).collect();
+        let scene = self.scene(ws);
+        let first_links = self.predicted_links(ws, &scene, &applicable);
         // Chains first (this registers new ones in memory), then score everything.
-        let mut chain_ids = self.find_chains(&starts, now);
+        let mut chain_ids = self.find_chains(&starts, first_links, now);
         chain_ids.extend(self.find_chains_of_chains(&starts, now));
         let general = self.bound_general_chains(ws);
         // A fixed call is the one `fixed_calls` holds: borrowed now, cloned only if it is
@@ -487,31 +490,37 @@ impl Agent {
         };
         // Candidates are object–action pairs: a schema whose action is aimed at no object is
         // left out, unless no schema is aimed at any (docs/model.md).
-        let scene = self.scene(ws);
         let present = Present::of(ws, &self.matcher);
         let aimed: Vec<(Vec<&Observation>, bool)> = applicable
             .iter()
             .map(|(_, _, call)| self.targets_in(call, &scene))
             .collect();
+        let aim = self.config.readings.aim;
         let any_aimed =
-            self.config.readings.aim == Aim::Pair && aimed.iter().any(|(t, _)| !t.is_empty());
+            matches!(aim, Aim::Pair | Aim::Here) && aimed.iter().any(|(t, _)| !t.is_empty());
+        // Left out: aimed at nothing while something else is aimed at (`aim: here` keeps an
+        // action without location arguments, done where the body is).
+        let left_out = |(targets, located): &(Vec<&Observation>, bool)| {
+            any_aimed && targets.is_empty() && (aim != Aim::Here || *located)
+        };
         // Of the applicable schemas for one action call, only the most specific (most
         // preconditions) speaks for it: it describes the present context best (docs/model.md).
         // Schemas with the same call have the same targets, so the ones left out for aiming
         // at nothing are left out together and need not be counted here.
         let mut specificity: StepMap<&ActionCall, usize> = StepMap::default();
-        for ((id, _, call), (targets, _)) in applicable.iter().zip(aimed.iter()) {
-            if any_aimed && targets.is_empty() {
+        for ((id, _, call), aim) in applicable.iter().zip(aimed.iter()) {
+            if left_out(aim) {
                 continue;
             }
             let n = self.memory.schema(*id).pre.len();
             let e = specificity.entry(*call).or_insert(n);
             *e = (*e).max(n);
         }
-        for ((id, binding, call), (targets, located)) in applicable.iter().zip(aimed.iter()) {
-            if any_aimed && targets.is_empty() {
+        for ((id, binding, call), aim) in applicable.iter().zip(aimed.iter()) {
+            if left_out(aim) {
                 continue;
             }
+            let (targets, located) = aim;
             if self.memory.schema(*id).pre.len() < specificity.get(*call).copied().unwrap_or(0) {
                 continue;
             }
@@ -959,7 +968,12 @@ impl Agent {
     /// Alg. 2 as a path search on the pre/post graph: every path of 2..=chain_limit schemas
     /// from a schema applicable now ends in a target state (its last schema's postconditions).
     /// New paths are registered as chains; chains that failed last step sit this one out.
-    fn find_chains(&mut self, applicable: &[SchemaId], now: u64) -> Vec<(ChainId, ChainStatics)> {
+    fn find_chains(
+        &mut self,
+        applicable: &[SchemaId],
+        first_links: StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>>,
+        now: u64,
+    ) -> Vec<(ChainId, ChainStatics)> {
         let limit = self.config.chain_limit;
         let mut paths = Paths::default();
         let starts: BTreeSet<SchemaId> = applicable
@@ -969,7 +983,17 @@ impl Agent {
             .collect();
         let budget = self.config.readings.chain_budget as usize;
         if limit >= 2 {
-            let mut links = StepMap::default();
+            let mut links: StepMap<SchemaId, std::rc::Rc<[(SchemaId, ChainStatics)]>> =
+                StepMap::default();
+            // A bootstrap start's links from the present state (`bootstrap_links: predicted`)
+            // join its graph links; a bootstrap schema is never a later member (nothing links
+            // to a schema without preconditions), so they hold for the first step only.
+            for (s, mut extra) in first_links {
+                extra.extend(self.memory.links(s));
+                extra.sort_unstable_by_key(|(t, _)| *t);
+                extra.dedup_by_key(|(t, _)| *t);
+                links.insert(s, extra.into());
+            }
             for s in starts {
                 if paths.len() >= budget {
                     break;
@@ -1010,6 +1034,91 @@ impl Agent {
             ids.push((c, st));
         }
         ids
+    }
+
+    /// `bootstrap_links: predicted`: for each applicable bootstrap schema aimed at an object,
+    /// the learned schemas its prediction written over `ws` would let run (and would still
+    /// change something), with the link weights. Learned schemas are grouped by where they
+    /// need the body to be, so each start looks only at those for its place.
+    fn predicted_links(
+        &self,
+        ws: &[Observation],
+        scene: &Scene<'_>,
+        applicable: &[(SchemaId, Binding, Option<ActionCall>)],
+    ) -> StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>> {
+        let mut out: StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>> = StepMap::default();
+        if self.config.readings.bootstrap_links != BootstrapLinks::Predicted {
+            return out;
+        }
+        let loc = &self.memory.location_props;
+        // The location values a condition asks of the body (None: it asks none).
+        let place_of = |pats: &[Pattern]| -> Option<Vec<Value>> {
+            let p = pats.iter().find(|p| p.body)?;
+            loc.iter()
+                .map(|k| match p.props.get(k) {
+                    Some(schema::Term::Val(v)) => Some(v.clone()),
+                    _ => None,
+                })
+                .collect()
+        };
+        let mut by_place: StepMap<Option<Vec<Value>>, Vec<SchemaId>> = StepMap::default();
+        for t in self.memory.candidates_for(ws, false) {
+            let ts = self.memory.schema(SchemaId(t));
+            if ts.generalised || ts.bootstrap || ts.pre.is_empty() {
+                continue;
+            }
+            by_place.entry(place_of(&ts.pre)).or_default().push(ts.id);
+        }
+        if by_place.is_empty() {
+            return out;
+        }
+        let body_place: Option<Vec<Value>> = ws.iter().find(|o| o.body).and_then(|b| {
+            loc.iter()
+                .map(|k| b.props.get(k).cloned())
+                .collect::<Option<Vec<Value>>>()
+        });
+        let anywhere = by_place.get(&None).map_or(&[][..], |v| &v[..]);
+        for (id, binding, call) in applicable {
+            let s = self.memory.schema(*id);
+            if !s.pre.is_empty() || s.generalised {
+                continue;
+            }
+            let Some(call) = call
+                .as_ref()
+                .or_else(|| self.fixed_calls.get(*id)?.as_ref())
+            else {
+                continue;
+            };
+            if self.targets_in(call, scene).0.is_empty() {
+                continue;
+            }
+            let post: Vec<Pattern> = s
+                .post
+                .iter()
+                .filter_map(|p| p.instantiate(binding).map(|o| Pattern::of(&o)))
+                .collect();
+            let place = place_of(&post).or_else(|| body_place.clone());
+            let here = place
+                .map(|p| by_place.get(&Some(p)).map_or(&[][..], |v| &v[..]))
+                .unwrap_or(&[]);
+            let mut predicted: Option<Option<Vec<Observation>>> = None;
+            let mut found = Vec::new();
+            for &t in here.iter().chain(anywhere) {
+                if !links::enables(&self.matcher, s, self.memory.schema(t)) {
+                    continue;
+                }
+                let Some(p) = predicted.get_or_insert_with(|| self.predict(s, binding, ws)) else {
+                    break;
+                };
+                if let Some(w) = self.memory.predicted_link(*id, t, p) {
+                    found.push((t, w));
+                }
+            }
+            if !found.is_empty() {
+                out.insert(*id, found);
+            }
+        }
+        out
     }
 
     /// Depth-first over the graph, carrying the sum of the link weights (the chain's Diff).

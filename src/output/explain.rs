@@ -129,13 +129,21 @@ pub struct Explanation {
 pub struct Context<'a> {
     pub header: Option<&'a Header>,
     /// Chain id → Σ Diff over its links (from a saved memory; `chain_diffs`).
-    pub diffs: Option<&'a BTreeMap<String, u32>>,
+    pub diffs: Option<&'a BTreeMap<String, ChainDiff>>,
 }
 
-/// Each chain's `Diff` (Σ over its links of the observations that differ between `pre(s_i)`
-/// and `post(s_{i+1})`, counted as the memory's `diff` reading says), as the agent computes it.
-pub fn chain_diffs(memory: &crate::agent::Memory) -> BTreeMap<String, u32> {
-    let changed = memory.readings.diff == crate::agent::config::Diff::Changed;
+/// A chain's `Diff` under each `diff` reading: the trace's header says which one its run used
+/// (a memory read on its own does not: it was saved by a run of any preset).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ChainDiff {
+    /// `diff: both`: the observations that differ between `pre(s_i)` and `post(s_{i+1})`.
+    pub both: u32,
+    /// `diff: changed`: twice those of `pre(s_i)` that `post(s_{i+1})` no longer holds.
+    pub changed: u32,
+}
+
+/// Each chain's `Diff` (Σ over its links), as the agent computes it.
+pub fn chain_diffs(memory: &crate::agent::Memory) -> BTreeMap<String, ChainDiff> {
     memory
         .chains()
         .iter()
@@ -145,10 +153,9 @@ pub fn chain_diffs(memory: &crate::agent::Memory) -> BTreeMap<String, u32> {
             let st = crate::agent::excitation::ChainStatics::of(&members);
             (
                 c.id.to_string(),
-                if changed {
-                    st.changed_diff
-                } else {
-                    st.paper_diff
+                ChainDiff {
+                    both: st.paper_diff,
+                    changed: st.changed_diff,
                 },
             )
         })
@@ -200,7 +207,13 @@ impl Context<'_> {
     /// `chain: diff` (`None` when neither can tell).
     fn diff(&self, c: &CandidateRecord) -> Option<(u32, bool)> {
         if let Some(d) = self.diffs.and_then(|d| d.get(&c.id)) {
-            return Some((*d, true));
+            // A trace from before the switch counted both ways.
+            let d = if self.reading("diff") == Some("changed") {
+                d.changed
+            } else {
+                d.both
+            };
+            return Some((d, true));
         }
         if self.reading("chain") != Some("diff") || c.lambda <= 0.0 {
             return None;
