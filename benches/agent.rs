@@ -132,11 +132,23 @@ fn config() -> AgentConfig {
     let mut boot = common::reach_bootstrap(W, W);
     boot.push(common::plain("grasp"));
     boot.push(common::plain("release"));
-    AgentConfig {
+    let mut cfg = AgentConfig {
         bootstrap: boot,
         trace_candidates: Some(10),
         ..AgentConfig::default()
+    };
+    // `DPS_BENCH_SET=NAME=VALUE,...`: readings other than the default's, to compare their cost.
+    for kv in std::env::var("DPS_BENCH_SET")
+        .unwrap_or_default()
+        .split(',')
+    {
+        if let Some((k, v)) = kv.split_once('=') {
+            cfg.readings
+                .set(k, v)
+                .expect("DPS_BENCH_SET: a reading and a value");
+        }
     }
+    cfg
 }
 
 fn selection_step(c: &mut Criterion) {

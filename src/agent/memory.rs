@@ -299,7 +299,9 @@ pub(crate) struct Index {
     /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions,
     /// weighted with the link's share of a chain's `Diff`, so chain bookkeeping is a sum.
     pub(crate) graph: DiGraph<SchemaId, ChainStatics>,
-    pub(crate) chain_by_members: HashMap<Vec<SchemaId>, ChainId>,
+    /// Members → chain: looked up for every path a step finds (thousands), never iterated,
+    /// so it takes the step's fast hasher.
+    pub(crate) chain_by_members: super::step_hash::StepMap<Vec<SchemaId>, ChainId>,
     /// Concrete non-bootstrap schemas by (action name, shape), for generalisation.
     pub(crate) by_shape: BTreeMap<String, Vec<SchemaId>>,
     /// Generalised schemas by shape, so the same generalisation is formed once.

@@ -459,10 +459,11 @@ impl Agent {
     fn score_all(&mut self, ws: &[Observation], now: u64) -> Vec<Scored> {
         let mut out = Vec::new();
         self.cache_fixed_calls();
-        let applicable = self.applicable_owned(ws);
+        let candidates = self.memory.candidates_for(ws, true);
+        let applicable = self.applicable_among(ws, &candidates);
         let starts: Vec<SchemaId> = applicable.iter().map(|(id, _, _)| *id).collect();
         let scene = self.scene(ws);
-        let first_links = self.predicted_links(ws, &scene, &applicable);
+        let first_links = self.predicted_links(ws, &scene, &applicable, &candidates);
         // Chains first (this registers new ones in memory), then score everything.
         let mut chain_ids = self.find_chains(&starts, first_links, now);
         chain_ids.extend(self.find_chains_of_chains(&starts, now));
@@ -735,8 +736,18 @@ impl Agent {
     /// [`Agent::applicable`] for a selection step: a schema's call is `None` when it is its
     /// fixed call (`fixed_calls`), which is then not cloned. Same schemas, same order.
     fn applicable_owned(&self, ws: &[Observation]) -> Vec<(SchemaId, Binding, Option<ActionCall>)> {
+        self.applicable_among(ws, &self.memory.candidates_for(ws, true))
+    }
+
+    /// [`Agent::applicable_owned`] of these candidates (`Memory::candidates_for`), which a
+    /// step also hands to [`Agent::predicted_links`].
+    fn applicable_among(
+        &self,
+        ws: &[Observation],
+        candidates: &[u32],
+    ) -> Vec<(SchemaId, Binding, Option<ActionCall>)> {
         let mut out = Vec::new();
-        for sid in self.memory.candidates_for(ws, true) {
+        for &sid in candidates {
             if let Some(call) = self.fixed_calls.get(SchemaId(sid)) {
                 if call.is_some() {
                     out.push((SchemaId(sid), Binding::default(), None));
@@ -1038,46 +1049,47 @@ impl Agent {
 
     /// `bootstrap_links: predicted`: for each applicable bootstrap schema aimed at an object,
     /// the learned schemas its prediction written over `ws` would let run (and would still
-    /// change something), with the link weights. Learned schemas are grouped by where they
-    /// need the body to be, so each start looks only at those for its place.
+    /// change something), with the link weights. A link needs the start to bring about a
+    /// value the next schema's preconditions ask for (`links::enables`), so the step's
+    /// candidates are indexed by the values their preconditions ask for, and each start
+    /// looks up only those its prediction sets (with a numeric tolerance, values are not
+    /// keys: every candidate is checked).
     fn predicted_links(
         &self,
         ws: &[Observation],
         scene: &Scene<'_>,
         applicable: &[(SchemaId, Binding, Option<ActionCall>)],
+        candidates: &[u32],
     ) -> StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>> {
         let mut out: StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>> = StepMap::default();
         if self.config.readings.bootstrap_links != BootstrapLinks::Predicted {
             return out;
         }
-        let loc = &self.memory.location_props;
-        // The location values a condition asks of the body (None: it asks none).
-        let place_of = |pats: &[Pattern]| -> Option<Vec<Value>> {
-            let p = pats.iter().find(|p| p.body)?;
-            loc.iter()
-                .map(|k| match p.props.get(k) {
-                    Some(schema::Term::Val(v)) => Some(v.clone()),
-                    _ => None,
-                })
-                .collect()
-        };
-        let mut by_place: StepMap<Option<Vec<Value>>, Vec<SchemaId>> = StepMap::default();
-        for t in self.memory.candidates_for(ws, false) {
-            let ts = self.memory.schema(SchemaId(t));
-            if ts.generalised || ts.bootstrap || ts.pre.is_empty() {
-                continue;
-            }
-            by_place.entry(place_of(&ts.pre)).or_default().push(ts.id);
-        }
-        if by_place.is_empty() {
+        let tolerant = self.matcher.tolerant();
+        // Learned schemas filed under what `ws` shows (a bootstrap prediction changes only
+        // the body, so a schema filed under the body as predicted, not as it is, is missed).
+        let learned: Vec<&Schema> = candidates
+            .iter()
+            .map(|&t| self.memory.schema(SchemaId(t)))
+            .filter(|t| !t.generalised && !t.bootstrap && !t.pre.is_empty())
+            .collect();
+        if learned.is_empty() {
             return out;
         }
-        let body_place: Option<Vec<Value>> = ws.iter().find(|o| o.body).and_then(|b| {
-            loc.iter()
-                .map(|k| b.props.get(k).cloned())
-                .collect::<Option<Vec<Value>>>()
-        });
-        let anywhere = by_place.get(&None).map_or(&[][..], |v| &v[..]);
+        type Wanted<'v> = (&'v str, bool, &'v str, &'v Value);
+        let mut wants: StepMap<Wanted<'_>, Vec<SchemaId>> = StepMap::default();
+        if !tolerant {
+            for t in &learned {
+                for q in &t.pre {
+                    for (k, term) in &q.props {
+                        if let schema::Term::Val(v) = term {
+                            let key = (q.sensor.as_str(), q.body, k.as_str(), v);
+                            wants.entry(key).or_default().push(t.id);
+                        }
+                    }
+                }
+            }
+        }
         for (id, binding, call) in applicable {
             let s = self.memory.schema(*id);
             if !s.pre.is_empty() || s.generalised {
@@ -1092,28 +1104,40 @@ impl Agent {
             if self.targets_in(call, scene).0.is_empty() {
                 continue;
             }
-            let post: Vec<Pattern> = s
-                .post
-                .iter()
-                .filter_map(|p| p.instantiate(binding).map(|o| Pattern::of(&o)))
-                .collect();
-            let place = place_of(&post).or_else(|| body_place.clone());
-            let here = place
-                .map(|p| by_place.get(&Some(p)).map_or(&[][..], |v| &v[..]))
-                .unwrap_or(&[]);
-            let mut predicted: Option<Option<Vec<Observation>>> = None;
-            let mut found = Vec::new();
-            for &t in here.iter().chain(anywhere) {
-                if !links::enables(&self.matcher, s, self.memory.schema(t)) {
-                    continue;
-                }
-                let Some(p) = predicted.get_or_insert_with(|| self.predict(s, binding, ws)) else {
-                    break;
-                };
-                if let Some(w) = self.memory.predicted_link(*id, t, p) {
-                    found.push((t, w));
-                }
+            let mut next: Vec<SchemaId> = if tolerant {
+                learned
+                    .iter()
+                    .filter(|t| links::enables(&self.matcher, s, t))
+                    .map(|t| t.id)
+                    .collect()
+            } else {
+                let sets: Vec<Observation> = s
+                    .post
+                    .iter()
+                    .filter_map(|p| p.instantiate(binding))
+                    .collect();
+                sets.iter()
+                    .flat_map(|o| {
+                        o.props.iter().filter_map(|(k, v)| {
+                            wants.get(&(o.sensor.as_str(), o.body, k.as_str(), v))
+                        })
+                    })
+                    .flatten()
+                    .copied()
+                    .collect()
+            };
+            if next.is_empty() {
+                continue;
             }
+            next.sort_unstable();
+            next.dedup();
+            let Some(predicted) = self.predict(s, binding, ws) else {
+                continue;
+            };
+            let found: Vec<(SchemaId, ChainStatics)> = next
+                .into_iter()
+                .filter_map(|t| Some((t, self.memory.predicted_link(*id, t, &predicted)?)))
+                .collect();
             if !found.is_empty() {
                 out.insert(*id, found);
             }
@@ -1284,6 +1308,7 @@ impl Agent {
                 if (!motor && !self.memory.programs.inner(cid, i)) || i + 1 == n {
                     let after = body.perceive()?;
                     let (success, l) = self.learn(*m, &binding, &call, &before, &after, now);
+
                     self.note_succession(*m, success, &l);
                     learned.extend(l);
                     before = after;
@@ -1355,6 +1380,16 @@ impl Agent {
         self.last_described = described;
     }
 
+    /// `success: effects`: what schema `s` brought about when it was learned came about again
+    /// in `after`, and the objects of its preconditions that it changed or removed are gone.
+    fn effects_came_about(&self, s: &Schema, binding: &Binding, after: &[Observation]) -> bool {
+        self.matcher.satisfied(&s.effects, after, binding)
+            && s.pre
+                .iter()
+                .filter(|p| !p.body && !s.post.contains(p))
+                .all(|p| p.instantiate(binding).is_none_or(|o| !after.contains(&o)))
+    }
+
     /// Count the outcome of one executed schema and, when the world did something it did not
     /// predict, record the experience as a new schema (section 2). Returns success and what was
     /// learned.
@@ -1371,13 +1406,7 @@ impl Agent {
         let success = match self.config.readings.success {
             // What it brought about came about again, and what it changed or removed is gone
             // (docs/model.md, "Success"); a bystander that differs is no failure.
-            Success::Effects if !s.effects.is_empty() => {
-                self.matcher.satisfied(&s.effects, after, binding)
-                    && s.pre
-                        .iter()
-                        .filter(|p| !p.body && !s.post.contains(p))
-                        .all(|p| p.instantiate(binding).is_none_or(|o| !after.contains(&o)))
-            }
+            Success::Effects if !s.effects.is_empty() => self.effects_came_about(s, binding, after),
             _ => holds_exactly(&s.post, after) || self.matcher.satisfied(&s.post, after, binding),
         };
         // The schema's focus as observed afterwards: it appeared in a schema (eq. 3).
