@@ -774,7 +774,6 @@ mod tests {
             last_run: 0,
             motor: false,
             failed_at: None,
-            seen: 0,
         };
         close(
             score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,
@@ -873,7 +872,6 @@ mod tests {
                 last_run: 0,
                 motor: false,
                 failed_at: None,
-                seen: 0,
             };
             score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation
         };

@@ -299,9 +299,11 @@ pub(crate) struct Index {
     /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions,
     /// weighted with the link's share of a chain's `Diff`, so chain bookkeeping is a sum.
     pub(crate) graph: DiGraph<SchemaId, ChainStatics>,
-    /// Members → chain: looked up for every path a step finds (thousands), never iterated,
-    /// so it takes the step's fast hasher.
-    pub(crate) chain_by_members: super::step_hash::StepMap<Vec<SchemaId>, ChainId>,
+    /// Members → the chain and the last step a path search found it in (the chain store
+    /// forgets the never-run chains found longest ago first). Looked up for every path a step
+    /// finds (thousands), so it takes the step's fast hasher and holds what the lookup
+    /// updates; iterated only to forget, where the order is by (step, id).
+    pub(crate) chain_by_members: super::step_hash::StepMap<Vec<SchemaId>, (ChainId, u64)>,
     /// Concrete non-bootstrap schemas by (action name, shape), for generalisation.
     pub(crate) by_shape: BTreeMap<String, Vec<SchemaId>>,
     /// Generalised schemas by shape, so the same generalisation is formed once.
@@ -452,7 +454,9 @@ impl Memory {
             }
         }
         for c in &self.chains {
-            self.index.chain_by_members.insert(c.members.clone(), c.id);
+            self.index
+                .chain_by_members
+                .insert(c.members.clone(), (c.id, 0));
         }
     }
 
@@ -819,11 +823,9 @@ impl Memory {
     /// `readings.chain_store`, those found longest ago are forgotten (docs/model.md).
     pub(crate) fn chain_for(&mut self, members: &[SchemaId]) -> ChainId {
         let now = self.time + 1;
-        if let Some(&c) = self.index.chain_by_members.get(members) {
-            if let Some(chain) = self.chains.by_id.get_mut(&c) {
-                chain.seen = now;
-            }
-            return c;
+        if let Some((c, seen)) = self.index.chain_by_members.get_mut(members) {
+            *seen = now;
+            return *c;
         }
         if self.chains.by_id.len() >= self.chains.high_water {
             self.forget_chains(now);
@@ -840,10 +842,11 @@ impl Memory {
                 last_run: 0,
                 motor: false,
                 failed_at: None,
-                seen: now,
             },
         );
-        self.index.chain_by_members.insert(members.to_vec(), id);
+        self.index
+            .chain_by_members
+            .insert(members.to_vec(), (id, now));
         id
     }
 
@@ -852,12 +855,13 @@ impl Memory {
     /// the sorting is paid once per many new chains.
     fn forget_chains(&mut self, now: u64) {
         let limit = self.readings.chain_store.max(1) as usize;
+        let by_id = &self.chains.by_id;
         let mut unrun: Vec<(u64, ChainId)> = self
-            .chains
-            .by_id
+            .index
+            .chain_by_members
             .values()
-            .filter(|c| c.activations == 0 && c.seen < now)
-            .map(|c| (c.seen, c.id))
+            .filter(|(c, seen)| *seen < now && by_id.get(c).is_some_and(|c| c.activations == 0))
+            .map(|&(c, seen)| (seen, c))
             .collect();
         let keep = limit - limit / 10;
         if unrun.len() > keep {
@@ -1414,7 +1418,7 @@ mod tests {
         assert!(m.get_chain(ran).is_some(), "a chain that ran is kept");
         assert_eq!(m.chains().found(), 41);
         // The newest are the ones kept.
-        let newest = m.index.chain_by_members.get(&path(410)).copied();
+        let newest = m.index.chain_by_members.get(&path(410)).map(|&(c, _)| c);
         assert_eq!(newest, Some(ChainId(40)));
         assert!(!m.index.chain_by_members.contains_key(&path(20)));
         // Ids are never reused: found again, a forgotten path is a new chain.

@@ -290,10 +290,6 @@ pub struct Chain {
     /// The step at which it last failed: it sits out the step after (section 2.2.1).
     #[serde(default)]
     pub failed_at: Option<u64>,
-    /// The last step in which a path search found it (not saved): the chain store forgets the
-    /// never-run chains found longest ago first.
-    #[serde(skip)]
-    pub seen: u64,
 }
 
 impl Chain {
