@@ -279,10 +279,7 @@ fn changed_conditions_keep_what_the_action_moved() {
         let (mut g, cfg) = common::exp2();
         g.hand = (1, 3);
         g.act(&dps::body::ActionCall::new("grasp", vec![])).unwrap();
-        let reach = common::reach_bootstrap(5, 5)
-            .into_iter()
-            .find(|b| b.action.to_string() == "reach 3 1")
-            .unwrap();
+        let reach = common::reach_to(3, 1);
         let mut cfg = AgentConfig {
             bootstrap: vec![reach],
             ..cfg
@@ -317,10 +314,7 @@ fn effects_success_ignores_a_bystander_that_moved() {
         let (mut g, cfg) = common::exp2();
         g.objects
             .push(common::obj("ball", "blue", "ball", "soft", true, 4, 4));
-        let reach = common::reach_bootstrap(5, 5)
-            .into_iter()
-            .find(|b| b.action.to_string() == "reach 1 3")
-            .unwrap();
+        let reach = common::reach_to(1, 3);
         let mut cfg = AgentConfig {
             bootstrap: vec![reach],
             ..cfg
@@ -357,10 +351,7 @@ fn predicted_bootstrap_links_start_a_chain_from_the_reset_world() {
         (BootstrapLinks::Predicted, true),
     ] {
         let (mut g, cfg) = common::exp2();
-        let reach = common::reach_bootstrap(5, 5)
-            .into_iter()
-            .find(|b| b.action.to_string() == "reach 1 3")
-            .unwrap();
+        let reach = common::reach_to(1, 3);
         let mut cfg = AgentConfig {
             bootstrap: vec![reach, common::plain("grasp")],
             ..cfg

@@ -2,12 +2,11 @@
 //! (`Agent::targets_general`): the same objects in the same order, and the same flag, for
 //! every call, in worlds with and without a body position and with repeated objects.
 
-use std::collections::BTreeMap;
-
 use proptest::prelude::*;
 
 use super::Agent;
 use super::config::AgentConfig;
+use super::reference::tests::obs;
 use crate::body::{ActionCall, ActionSpec, BodySpec, Observation, ParamKind, ParamSpec, Value};
 
 fn spec() -> BodySpec {
@@ -37,17 +36,6 @@ fn spec() -> BodySpec {
             },
         ],
         ranges: vec![],
-    }
-}
-
-fn obs(sensor: &str, body: bool, props: &[(&str, Value)]) -> Observation {
-    Observation {
-        sensor: sensor.into(),
-        body,
-        props: props
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.clone()))
-            .collect::<BTreeMap<_, _>>(),
     }
 }
 

@@ -440,6 +440,14 @@ impl std::ops::Add for ChainStatics {
 }
 
 impl ChainStatics {
+    /// Σ Diff over the links as the `diff` reading counts it.
+    pub fn diff(&self, reading: Diff) -> u32 {
+        match reading {
+            Diff::Both => self.paper_diff,
+            Diff::Changed => self.changed_diff,
+        }
+    }
+
     pub fn of(members: &[&Schema]) -> ChainStatics {
         let mut st = ChainStatics::default();
         for w in members.windows(2) {
@@ -490,11 +498,7 @@ pub fn score_chain(
             // Diff is "an excitation": the change, capped at 1, fading with the chain's own
             // recency as λ does (eq. 7); then times C_r (line 36).
             let recency = chain_recency(r.recency, chain.last_run, ctx.now);
-            let diff = match r.diff {
-                Diff::Both => st.paper_diff,
-                Diff::Changed => st.changed_diff,
-            };
-            let promise = (f64::from(diff) / (2.0 * len)).min(1.0);
+            let promise = (f64::from(st.diff(r.diff)) / (2.0 * len)).min(1.0);
             let ex = promise * recency * chain.success_rate();
             if r.chain == ChainScore::Diff {
                 return Scores {
@@ -716,10 +720,10 @@ mod tests {
         close(mean_plus_variance(&[0.0, 1.0]), 1.0);
     }
 
-    #[test]
-    fn chain_diff_counts_changes_across_links() {
-        use crate::agent::schema::{ActionTemplate, Pattern, SchemaId};
-        let mk = |pre: &[Observation], post: &[Observation]| Schema {
+    /// A schema of action `a` with these pre- and postconditions, never run.
+    fn mk(pre: &[Observation], post: &[Observation]) -> Schema {
+        use crate::agent::schema::{ActionTemplate, SchemaId};
+        Schema {
             id: SchemaId(0),
             action: ActionTemplate {
                 name: "a".into(),
@@ -735,7 +739,24 @@ mod tests {
             sources: vec![],
             focus: vec![],
             effects: vec![],
-        };
+        }
+    }
+
+    /// A chain never run (its members are passed to `score_chain` apart).
+    fn never_run() -> Chain {
+        Chain {
+            id: crate::agent::schema::ChainId(0),
+            members: vec![],
+            activations: 0,
+            successes: 0,
+            last_run: 0,
+            motor: false,
+            failed_at: None,
+        }
+    }
+
+    #[test]
+    fn chain_diff_counts_changes_across_links() {
         let a = obs("visual", &[("x", Value::Int(1))]);
         let b = obs("touch", &[("holding", Value::Bool(false))]);
         let c = obs("touch", &[("holding", Value::Bool(true))]);
@@ -766,15 +787,7 @@ mod tests {
             now: 3,
             cache: StepCache::default(),
         };
-        let chain = Chain {
-            id: crate::agent::schema::ChainId(0),
-            members: vec![],
-            activations: 0,
-            successes: 0,
-            last_run: 0,
-            motor: false,
-            failed_at: None,
-        };
+        let chain = never_run();
         close(
             score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,
             0.25,
@@ -804,24 +817,6 @@ mod tests {
 
     #[test]
     fn changed_diff_ignores_bystanders_of_the_whole_world_post() {
-        use crate::agent::schema::{ActionTemplate, SchemaId};
-        let mk = |pre: &[Observation], post: &[Observation]| Schema {
-            id: SchemaId(0),
-            action: ActionTemplate {
-                name: "a".into(),
-                args: vec![],
-            },
-            pre: pre.iter().map(Pattern::of).collect(),
-            post: post.iter().map(Pattern::of).collect(),
-            activations: 0,
-            successes: 0,
-            last_run: 0,
-            generalised: false,
-            bootstrap: false,
-            sources: vec![],
-            focus: vec![],
-            effects: vec![],
-        };
         // A focused precondition (the cube where it is, the hand open); the next step's
         // postconditions are the whole world after it: the cube held, the hand closed, and
         // two toys that never moved.
@@ -864,15 +859,7 @@ mod tests {
                 now: 1,
                 cache: StepCache::default(),
             };
-            let chain = Chain {
-                id: crate::agent::schema::ChainId(0),
-                members: vec![],
-                activations: 0,
-                successes: 0,
-                last_run: 0,
-                motor: false,
-                failed_at: None,
-            };
+            let chain = never_run();
             score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation
         };
         // `chain: diff`, never run, len 2: min(4 / 4, 1) = 1 and min(2 / 4, 1) = 0.5.

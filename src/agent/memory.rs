@@ -1745,11 +1745,12 @@ mod tests {
     }
 
     #[test]
-    fn a_large_memory_read_on_two_threads_is_indexed_as_one_schema_after_another() {
+    fn a_large_memory_read_on_two_threads_is_indexed_as_one_schema_after_another()
+    -> Result<(), serde_json::Error> {
         let n = load::SPLIT + 904;
         let text = many_schemas(n, true, None);
         // Read on two threads (the keys worked out while reading), and rebuilt afterwards.
-        let read: Memory = serde_json::from_str(&text).expect("loads");
+        let read: Memory = serde_json::from_str(&text)?;
         assert_eq!(read.schemas().len(), n);
         let mut rebuilt = read.clone();
         rebuilt.reindex(Matcher::default());
@@ -1767,13 +1768,14 @@ mod tests {
         assert_eq!(index_parts(&read), index_parts(&rebuilt));
         assert_eq!(index_parts(&read), index_parts(&added));
         // The location properties after the schemas: the shapes are worked out again.
-        let late: Memory = serde_json::from_str(&many_schemas(n, false, None)).expect("loads");
+        let late: Memory = serde_json::from_str(&many_schemas(n, false, None))?;
         assert_eq!(index_parts(&late), index_parts(&read));
         // Through a JSON value (as `memory_file` reads a file).
-        let value: serde_json::Value = serde_json::from_str(&text).expect("json");
-        let via: Memory = serde_json::from_value(value).expect("loads");
+        let value: serde_json::Value = serde_json::from_str(&text)?;
+        let via: Memory = serde_json::from_value(value)?;
         assert_eq!(index_parts(&via), index_parts(&read));
         assert_eq!(via.schemas(), read.schemas());
+        Ok(())
     }
 
     #[test]

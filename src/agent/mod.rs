@@ -463,23 +463,28 @@ impl Agent {
         let applicable = self.applicable_among(ws, &candidates);
         let starts: Vec<SchemaId> = applicable.iter().map(|(id, _, _)| *id).collect();
         let scene = self.scene(ws);
-        let first_links = self.predicted_links(ws, &scene, &applicable, &candidates);
+        // What each applicable schema's action is aimed at, worked out once for the step
+        // (the predicted links and the scoring below both need it).
+        let aimed: Vec<(Vec<&Observation>, bool)> = applicable
+            .iter()
+            .map(|(id, _, call)| match self.call_of(*id, call) {
+                Some(call) => self.targets_in(call, &scene),
+                None => (Vec::new(), false),
+            })
+            .collect();
+        let first_links = self.predicted_links(ws, &applicable, &aimed, &candidates);
         // Chains first (this registers new ones in memory), then score everything.
         let mut chain_ids = self.find_chains(&starts, first_links, now);
         chain_ids.extend(self.find_chains_of_chains(&starts, now));
         let general = self.bound_general_chains(ws);
         // A fixed call is the one `fixed_calls` holds: borrowed now, cloned only if it is
-        // scored (issue 9: thousands of bootstrap reaches a step).
-        let applicable: Vec<(SchemaId, &Binding, &ActionCall)> = applicable
+        // scored (issue 9: thousands of bootstrap reaches a step). Every applicable schema
+        // has a call (`applicable_among`), so this keeps `aimed`'s order.
+        let (applicable, aimed): (Vec<(SchemaId, &Binding, &ActionCall)>, Vec<_>) = applicable
             .iter()
-            .filter_map(|(id, b, call)| {
-                let call = match call {
-                    Some(c) => c,
-                    None => self.fixed_calls.get(*id)?.as_ref()?,
-                };
-                Some((*id, b, call))
-            })
-            .collect();
+            .zip(aimed)
+            .filter_map(|((id, b, call), aim)| Some(((*id, b, self.call_of(*id, call)?), aim)))
+            .unzip();
         let ctx = Ctx {
             readings: self.config.readings,
             weights: self.config.weights,
@@ -492,10 +497,6 @@ impl Agent {
         // Candidates are object–action pairs: a schema whose action is aimed at no object is
         // left out, unless no schema is aimed at any (docs/model.md).
         let present = Present::of(ws, &self.matcher);
-        let aimed: Vec<(Vec<&Observation>, bool)> = applicable
-            .iter()
-            .map(|(_, _, call)| self.targets_in(call, &scene))
-            .collect();
         let aim = self.config.readings.aim;
         let any_aimed =
             matches!(aim, Aim::Pair | Aim::Here) && aimed.iter().any(|(t, _)| !t.is_empty());
@@ -724,7 +725,7 @@ impl Agent {
     /// Schemas whose preconditions the world state satisfies, with their bindings and the
     /// concrete action they would send (calls the body cannot take are left out).
     fn applicable(&self, ws: &[Observation]) -> Vec<(SchemaId, Binding, ActionCall)> {
-        self.applicable_owned(ws)
+        self.applicable_among(ws, &self.memory.candidates_for(ws, true))
             .into_iter()
             .filter_map(|(id, b, call)| {
                 let call = call.or_else(|| self.fixed_calls.get(id).cloned().flatten())?;
@@ -733,14 +734,15 @@ impl Agent {
             .collect()
     }
 
-    /// [`Agent::applicable`] for a selection step: a schema's call is `None` when it is its
-    /// fixed call (`fixed_calls`), which is then not cloned. Same schemas, same order.
-    fn applicable_owned(&self, ws: &[Observation]) -> Vec<(SchemaId, Binding, Option<ActionCall>)> {
-        self.applicable_among(ws, &self.memory.candidates_for(ws, true))
+    /// The call of an entry of [`Agent::applicable_among`]: its own, or its schema's fixed
+    /// call.
+    fn call_of<'c>(&'c self, id: SchemaId, call: &'c Option<ActionCall>) -> Option<&'c ActionCall> {
+        call.as_ref().or_else(|| self.fixed_calls.get(id)?.as_ref())
     }
 
-    /// [`Agent::applicable_owned`] of these candidates (`Memory::candidates_for`), which a
-    /// step also hands to [`Agent::predicted_links`].
+    /// [`Agent::applicable`] of these candidates (`Memory::candidates_for`), for a selection
+    /// step: a schema's call is `None` when it is its fixed call (`fixed_calls`), which is
+    /// then not cloned. Same schemas, same order.
     fn applicable_among(
         &self,
         ws: &[Observation],
@@ -1054,11 +1056,12 @@ impl Agent {
     /// candidates are indexed by the values their preconditions ask for, and each start
     /// looks up only those its prediction sets (with a numeric tolerance, values are not
     /// keys: every candidate is checked).
+    /// `aimed`: what each applicable schema is aimed at, in the same order.
     fn predicted_links(
         &self,
         ws: &[Observation],
-        scene: &Scene<'_>,
         applicable: &[(SchemaId, Binding, Option<ActionCall>)],
+        aimed: &[(Vec<&Observation>, bool)],
         candidates: &[u32],
     ) -> StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>> {
         let mut out: StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>> = StepMap::default();
@@ -1090,18 +1093,9 @@ impl Agent {
                 }
             }
         }
-        for (id, binding, call) in applicable {
+        for ((id, binding, _), (targets, _)) in applicable.iter().zip(aimed) {
             let s = self.memory.schema(*id);
-            if !s.pre.is_empty() || s.generalised {
-                continue;
-            }
-            let Some(call) = call
-                .as_ref()
-                .or_else(|| self.fixed_calls.get(*id)?.as_ref())
-            else {
-                continue;
-            };
-            if self.targets_in(call, scene).0.is_empty() {
+            if !s.pre.is_empty() || s.generalised || targets.is_empty() {
                 continue;
             }
             let mut next: Vec<SchemaId> = if tolerant {
@@ -1308,7 +1302,6 @@ impl Agent {
                 if (!motor && !self.memory.programs.inner(cid, i)) || i + 1 == n {
                     let after = body.perceive()?;
                     let (success, l) = self.learn(*m, &binding, &call, &before, &after, now);
-
                     self.note_succession(*m, success, &l);
                     learned.extend(l);
                     before = after;

@@ -207,7 +207,7 @@ impl Agent {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use std::collections::BTreeMap;
 
     use proptest::prelude::*;
@@ -241,7 +241,8 @@ mod tests {
         }
     }
 
-    fn obs(sensor: &str, body: bool, props: &[(&str, Value)]) -> Observation {
+    /// An observation from its sensor, body flag and property values.
+    pub(in crate::agent) fn obs(sensor: &str, body: bool, props: &[(&str, Value)]) -> Observation {
         Observation {
             sensor: sensor.into(),
             body,

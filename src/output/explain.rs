@@ -12,6 +12,8 @@ use std::collections::{BTreeMap, HashMap};
 
 use serde::Serialize;
 
+use crate::agent::config::Diff;
+use crate::agent::excitation::ChainStatics;
 use crate::experiment::trace::{CandidateRecord, Header, HeaderWeights, StepRecord};
 
 /// Excitations closer than this are equal: the agent's tie (1e-12) plus the trace's rounding
@@ -128,36 +130,21 @@ pub struct Explanation {
 #[derive(Clone, Debug, Default)]
 pub struct Context<'a> {
     pub header: Option<&'a Header>,
-    /// Chain id → Σ Diff over its links (from a saved memory; `chain_diffs`).
-    pub diffs: Option<&'a BTreeMap<String, ChainDiff>>,
-}
-
-/// A chain's `Diff` under each `diff` reading: the trace's header says which one its run used
-/// (a memory read on its own does not: it was saved by a run of any preset).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ChainDiff {
-    /// `diff: both`: the observations that differ between `pre(s_i)` and `post(s_{i+1})`.
-    pub both: u32,
-    /// `diff: changed`: twice those of `pre(s_i)` that `post(s_{i+1})` no longer holds.
-    pub changed: u32,
+    /// Chain id → Σ Diff over its links under each `diff` reading (from a saved memory;
+    /// `chain_diffs`): the trace's header says which one its run used (a memory read on its
+    /// own does not: it was saved by a run of any preset).
+    pub diffs: Option<&'a BTreeMap<String, ChainStatics>>,
 }
 
 /// Each chain's `Diff` (Σ over its links), as the agent computes it.
-pub fn chain_diffs(memory: &crate::agent::Memory) -> BTreeMap<String, ChainDiff> {
+pub fn chain_diffs(memory: &crate::agent::Memory) -> BTreeMap<String, ChainStatics> {
     memory
         .chains()
         .iter()
         .map(|c| {
             let members: Vec<&crate::agent::schema::Schema> =
                 c.members.iter().map(|m| memory.schema(*m)).collect();
-            let st = crate::agent::excitation::ChainStatics::of(&members);
-            (
-                c.id.to_string(),
-                ChainDiff {
-                    both: st.paper_diff,
-                    changed: st.changed_diff,
-                },
-            )
+            (c.id.to_string(), ChainStatics::of(&members))
         })
         .collect()
 }
@@ -208,12 +195,8 @@ impl Context<'_> {
     fn diff(&self, c: &CandidateRecord) -> Option<(u32, bool)> {
         if let Some(d) = self.diffs.and_then(|d| d.get(&c.id)) {
             // A trace from before the switch counted both ways.
-            let d = if self.reading("diff") == Some("changed") {
-                d.changed
-            } else {
-                d.both
-            };
-            return Some((d, true));
+            let reading = self.reading("diff").and_then(Diff::from_name);
+            return Some((d.diff(reading.unwrap_or(Diff::Both)), true));
         }
         if self.reading("chain") != Some("diff") || c.lambda <= 0.0 {
             return None;

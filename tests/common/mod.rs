@@ -270,25 +270,26 @@ impl Body for Grid {
     }
 }
 
+/// The bootstrap reach to one cell of [`reach_bootstrap`] (a world with that one reach).
+pub fn reach_to(x: i64, y: i64) -> BootstrapSchema {
+    let mut props = BTreeMap::new();
+    props.insert("x".to_string(), Value::Int(x));
+    props.insert("y".to_string(), Value::Int(y));
+    BootstrapSchema {
+        action: ActionCall::new("reach", vec![Value::Int(x), Value::Int(y)]),
+        post: vec![Observation {
+            sensor: "proprioception".into(),
+            body: true,
+            props,
+        }],
+    }
+}
+
 /// Bootstrap reach for every cell (x outer, y inner), post = the hand position only.
 pub fn reach_bootstrap(w: i64, h: i64) -> Vec<BootstrapSchema> {
-    let mut v = Vec::new();
-    for x in 0..w {
-        for y in 0..h {
-            let mut props = BTreeMap::new();
-            props.insert("x".to_string(), Value::Int(x));
-            props.insert("y".to_string(), Value::Int(y));
-            v.push(BootstrapSchema {
-                action: ActionCall::new("reach", vec![Value::Int(x), Value::Int(y)]),
-                post: vec![Observation {
-                    sensor: "proprioception".into(),
-                    body: true,
-                    props,
-                }],
-            });
-        }
-    }
-    v
+    (0..w)
+        .flat_map(|x| (0..h).map(move |y| reach_to(x, y)))
+        .collect()
 }
 
 pub fn plain(name: &str) -> BootstrapSchema {

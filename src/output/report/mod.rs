@@ -91,7 +91,7 @@ pub struct RunReport {
     keep: Option<usize>,
     kept: usize,
     history: History,
-    diffs: Option<BTreeMap<String, explain::ChainDiff>>,
+    diffs: Option<BTreeMap<String, crate::agent::excitation::ChainStatics>>,
 }
 
 /// Four decimals as a whole number of ten-thousandths: what the page shows, in a third of
