@@ -12,6 +12,7 @@ use super::config::{
 };
 use super::memory::{Memory, StatKey};
 use super::schema::{Binding, Chain, Matcher, Pattern, Schema};
+use super::step_hash::StepMap;
 use crate::body::Observation;
 
 /// The parts of one candidate's excitation, for traces and plots.
@@ -228,8 +229,8 @@ impl StepCache {
             return None;
         }
         let canon = self.canon.get_or_init(|| {
-            let mut first: std::collections::HashMap<&Observation, u32> =
-                std::collections::HashMap::with_capacity(ws.len());
+            let mut first: StepMap<&Observation, u32> = StepMap::default();
+            first.reserve(ws.len());
             ws.iter()
                 .enumerate()
                 .map(|(i, o)| *first.entry(o).or_insert(i as u32))
@@ -340,7 +341,7 @@ pub(crate) fn object_part(
             .fold(0.0, f64::max)
     };
     // Equal perceived objects have equal similarity: computed once per kind of object.
-    let mut sims: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
+    let mut sims: StepMap<usize, f64> = StepMap::default();
     for rho in objects {
         let sim = match ctx.cache.canonical(ctx.ws, rho) {
             Some(c) if objects.len() > 4 => *sims.entry(c).or_insert_with(|| sim_of(rho)),

@@ -25,7 +25,7 @@ mod step_hash;
 mod transfer;
 
 use std::cell::RefCell;
-use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet};
 
 use serde::Serialize;
 
@@ -39,7 +39,7 @@ use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
 use schema::{ActionTemplate, Binding, ChainId, Matcher, Pattern, Schema, SchemaId};
-use step_hash::StepMap;
+use step_hash::{StepMap, StepSet};
 
 /// Whether a step ran one schema or a chain.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -157,9 +157,6 @@ type Places = StepMap<Vec<Value>, Vec<usize>>;
 /// postconditions are the whole world, and are checked against it for every candidate).
 struct Present<'a>(Option<StepSet<(&'a str, bool, &'a str, &'a Value)>>);
 
-/// A set a step builds and drops (see `step_hash`).
-type StepSet<T> = HashSet<T, std::hash::BuildHasherDefault<step_hash::StepHasher>>;
-
 impl<'a> Present<'a> {
     /// Without a numeric tolerance ≅ compares values exactly, so a set lookup decides; with
     /// one, nothing is ruled out here.
@@ -199,7 +196,8 @@ fn holds_exactly(pats: &[Pattern], ws: &[Observation]) -> bool {
     if pats.len() > ws.len() {
         return false;
     }
-    let mut left: HashMap<&Observation, usize> = HashMap::with_capacity(ws.len());
+    let mut left: StepMap<&Observation, usize> = StepMap::default();
+    left.reserve(ws.len());
     for o in ws {
         *left.entry(o).or_default() += 1;
     }
@@ -1413,8 +1411,8 @@ impl Agent {
             .cloned()
             .collect();
         // Set lookups, not `contains` scans: a world of n objects costs n, not n² (issue 9).
-        let before_set: HashSet<&Observation> = before.iter().collect();
-        let after_set: HashSet<&Observation> = after.iter().collect();
+        let before_set: StepSet<&Observation> = before.iter().collect();
+        let after_set: StepSet<&Observation> = after.iter().collect();
         let appeared: Vec<&Observation> =
             after.iter().filter(|o| !before_set.contains(o)).collect();
         let vanished: Vec<&Observation> =

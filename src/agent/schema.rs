@@ -5,11 +5,12 @@
 //! properties, as the bootstrap reach does with the hand position). Generalised schemas use
 //! [`Term::Var`] (`$x`, `$x+1`), bound from the world state when the schema is applied.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+use super::step_hash::StepMap;
 use crate::body::{ActionCall, BodySpec, Observation, Value};
 
 /// A schema's stable id (`s7` is `SchemaId(7)`).
@@ -598,7 +599,7 @@ impl<'a> Assignment<'a> {
     const SCAN_CLASSES: usize = 8;
 
     fn new(m: &Matcher, pats: &'a [Pattern], ws: &'a [Observation], b: &Binding) -> Self {
-        let mut ids: HashMap<&Pattern, usize> = HashMap::new();
+        let mut ids: StepMap<&Pattern, usize> = StepMap::default();
         let mut reps: Vec<&Pattern> = Vec::new();
         let class: Vec<usize> = pats
             .iter()
@@ -621,8 +622,8 @@ impl<'a> Assignment<'a> {
                 .collect()
         } else {
             // Observations by sensor, and by each property value compared exactly.
-            let mut by_sensor: HashMap<(&str, bool), Vec<usize>> = HashMap::new();
-            let mut by_value: HashMap<(&str, &str, &Value), Vec<usize>> = HashMap::new();
+            let mut by_sensor: StepMap<(&str, bool), Vec<usize>> = StepMap::default();
+            let mut by_value: StepMap<(&str, &str, &Value), Vec<usize>> = StepMap::default();
             for (i, o) in ws.iter().enumerate() {
                 by_sensor.entry((&o.sensor, o.body)).or_default().push(i);
                 for (k, v) in &o.props {

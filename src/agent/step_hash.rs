@@ -14,6 +14,9 @@ use std::hash::{BuildHasherDefault, Hasher};
 /// A map a selection step uses as a memo (see the module docs).
 pub(crate) type StepMap<K, V> = HashMap<K, V, BuildHasherDefault<StepHasher>>;
 
+/// A set a selection or learning step uses for lookups only (see the module docs).
+pub(crate) type StepSet<K> = std::collections::HashSet<K, BuildHasherDefault<StepHasher>>;
+
 /// The multiply-rotate word hash of rustc's `FxHasher`, with murmur3's finaliser so that
 /// the low bits the table uses depend on every input bit.
 #[derive(Clone, Copy, Default)]
