@@ -11,6 +11,154 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+/// A sensor, property or symbol name: shared, so that copying a perception (the agent copies
+/// whole-world states into every schema it learns) copies no string (issue 9). It compares,
+/// orders and hashes exactly as the string it holds.
+#[derive(Clone, Default)]
+pub struct Name(std::sync::Arc<str>);
+
+impl Name {
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::ops::Deref for Name {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+impl std::borrow::Borrow<str> for Name {
+    fn borrow(&self) -> &str {
+        &self.0
+    }
+}
+impl AsRef<str> for Name {
+    fn as_ref(&self) -> &str {
+        &self.0
+    }
+}
+impl PartialEq for Name {
+    fn eq(&self, other: &Name) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0) || *self.0 == *other.0
+    }
+}
+impl Eq for Name {}
+impl PartialEq<str> for Name {
+    fn eq(&self, other: &str) -> bool {
+        &*self.0 == other
+    }
+}
+impl PartialEq<&str> for Name {
+    fn eq(&self, other: &&str) -> bool {
+        &*self.0 == *other
+    }
+}
+impl PartialEq<String> for Name {
+    fn eq(&self, other: &String) -> bool {
+        &*self.0 == other.as_str()
+    }
+}
+impl PartialEq<Name> for str {
+    fn eq(&self, other: &Name) -> bool {
+        self == &*other.0
+    }
+}
+impl PartialEq<Name> for &str {
+    fn eq(&self, other: &Name) -> bool {
+        *self == &*other.0
+    }
+}
+impl PartialEq<Name> for String {
+    fn eq(&self, other: &Name) -> bool {
+        self.as_str() == &*other.0
+    }
+}
+impl PartialOrd for Name {
+    fn partial_cmp(&self, other: &Name) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Name {
+    fn cmp(&self, other: &Name) -> std::cmp::Ordering {
+        if std::sync::Arc::ptr_eq(&self.0, &other.0) {
+            return std::cmp::Ordering::Equal;
+        }
+        self.0.cmp(&other.0)
+    }
+}
+impl std::hash::Hash for Name {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        // As `str` (and so `String`) hashes: the same keys as before the names were shared.
+        (*self.0).hash(state)
+    }
+}
+impl fmt::Debug for Name {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(&*self.0, f)
+    }
+}
+impl fmt::Display for Name {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&*self.0, f)
+    }
+}
+thread_local! {
+    /// The names made on this thread, so that a name perceived or read again is shared, not
+    /// allocated again (a world of many objects reports the same few names for each).
+    static NAMES: std::cell::RefCell<std::collections::HashSet<std::sync::Arc<str>>> =
+        Default::default();
+}
+
+impl From<&str> for Name {
+    fn from(s: &str) -> Name {
+        NAMES.with_borrow_mut(|names| match names.get(s) {
+            Some(n) => Name(n.clone()),
+            None => {
+                let n: std::sync::Arc<str> = s.into();
+                names.insert(n.clone());
+                Name(n)
+            }
+        })
+    }
+}
+impl From<String> for Name {
+    fn from(s: String) -> Name {
+        Name::from(s.as_str())
+    }
+}
+impl From<&String> for Name {
+    fn from(s: &String) -> Name {
+        Name::from(s.as_str())
+    }
+}
+impl From<Name> for String {
+    fn from(n: Name) -> String {
+        n.0.to_string()
+    }
+}
+impl Serialize for Name {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.0)
+    }
+}
+impl<'de> Deserialize<'de> for Name {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Name, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Name;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a name")
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Name, E> {
+                Ok(Name::from(s))
+            }
+        }
+        d.deserialize_str(V)
+    }
+}
+
 /// One property value as a sensor reports it.
 ///
 /// Positions are reported as separate integer properties (`x`, `y`) so that similarity
@@ -24,7 +172,7 @@ pub enum Value {
     Bool(bool),
     Int(i64),
     Float(f64),
-    Sym(String),
+    Sym(Name),
 }
 
 /// Reads a [`Value`] from the token's own type. (serde's `untagged` would buffer each value
@@ -51,10 +199,10 @@ impl<'de> serde::de::Visitor<'de> for ValueVisitor {
         Ok(Value::Float(f))
     }
     fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<Value, E> {
-        Ok(Value::Sym(s.to_string()))
+        Ok(Value::Sym(Name::from(s)))
     }
     fn visit_string<E: serde::de::Error>(self, s: String) -> Result<Value, E> {
-        Ok(Value::Sym(s))
+        Ok(Value::Sym(Name::from(s)))
     }
 }
 
@@ -137,13 +285,13 @@ impl fmt::Display for Value {
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct Observation {
     /// The sensor that produced it, as declared (`visual`, `touch`, `proprioception`, ...).
-    pub sensor: String,
+    pub sensor: Name,
     /// True when it reports the agent's own body (proprioception) rather than an object in the
     /// scene: object excitation (eqs. 6 and 8) counts only the others.
     #[serde(default)]
     pub body: bool,
     /// The properties, in a stable order so that identical perceptions compare equal.
-    pub props: BTreeMap<String, Value>,
+    pub props: BTreeMap<Name, Value>,
 }
 
 impl Observation {

@@ -74,7 +74,7 @@ fn obs(sensor: &str, props: &[(&str, Value)]) -> Observation {
         body: false,
         props: props
             .iter()
-            .map(|(k, v)| (k.to_string(), v.clone()))
+            .map(|(k, v)| (k.to_string().into(), v.clone()))
             .collect(),
     }
 }
@@ -185,7 +185,7 @@ fn pattern() -> impl Strategy<Value = Pattern> {
             let mut props = BTreeMap::new();
             for (k, t) in [("a", a), ("b", b), ("c", c)] {
                 if let Some(t) = t {
-                    props.insert(k.to_string(), t);
+                    props.insert(k.into(), t);
                 }
             }
             Pattern {

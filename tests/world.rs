@@ -38,10 +38,10 @@ fn of<'a>(obs: &'a [Observation], sensor: &str) -> Vec<&'a Observation> {
     obs.iter().filter(|o| o.sensor == sensor).collect()
 }
 
-fn props(pairs: &[(&str, Value)]) -> BTreeMap<String, Value> {
+fn props(pairs: &[(&str, Value)]) -> BTreeMap<dps::body::Name, Value> {
     pairs
         .iter()
-        .map(|(k, v)| (k.to_string(), v.clone()))
+        .map(|(k, v)| (dps::body::Name::from(*k), v.clone()))
         .collect()
 }
 

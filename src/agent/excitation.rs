@@ -13,7 +13,7 @@ use super::config::{
 use super::memory::{Memory, StatKey};
 use super::schema::{Binding, Chain, Matcher, Pattern, Schema};
 use super::step_hash::StepMap;
-use crate::body::Observation;
+use crate::body::{Name, Observation};
 
 /// The parts of one candidate's excitation, for traces and plots.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -108,8 +108,8 @@ pub fn similarity_authors(
     location: &std::collections::BTreeSet<String>,
     with_location: bool,
 ) -> f64 {
-    let (loc, other): (Vec<&String>, Vec<&String>) =
-        o.props.keys().partition(|k| location.contains(*k));
+    let (loc, other): (Vec<&Name>, Vec<&Name>) =
+        o.props.keys().partition(|k| location.contains(k.as_str()));
     let props = if other.is_empty() {
         if o.sensor == o2.sensor { 1.0 } else { 0.0 }
     } else if o.sensor != o2.sensor {
@@ -159,15 +159,17 @@ pub fn similarity(
     }
     match location_weight {
         Some(w) => {
-            let sim = |k: &String| -> f64 {
+            let sim = |k: &Name| -> f64 {
                 match (rho.props.get(k), zeta.props.get(k)) {
                     (Some(a), Some(b)) => m.prop_sim(&rho.sensor, k, a, b),
                     _ => 0.0,
                 }
             };
-            let (loc, other): (Vec<&String>, Vec<&String>) =
-                rho.props.keys().partition(|k| location.contains(*k));
-            let mean = |ks: &[&String]| -> Option<f64> {
+            let (loc, other): (Vec<&Name>, Vec<&Name>) = rho
+                .props
+                .keys()
+                .partition(|k| location.contains(k.as_str()));
+            let mean = |ks: &[&Name]| -> Option<f64> {
                 if ks.is_empty() {
                     None
                 } else {
@@ -556,7 +558,7 @@ mod tests {
             body: false,
             props: props
                 .iter()
-                .map(|(k, v)| (k.to_string(), v.clone()))
+                .map(|(k, v)| (k.to_string().into(), v.clone()))
                 .collect::<BTreeMap<_, _>>(),
         }
     }
@@ -698,12 +700,9 @@ mod tests {
         let hand = Observation {
             sensor: "proprioception".into(),
             body: true,
-            props: [
-                ("x".to_string(), Value::Int(3)),
-                ("y".to_string(), Value::Int(1)),
-            ]
-            .into_iter()
-            .collect(),
+            props: [("x".into(), Value::Int(3)), ("y".into(), Value::Int(1))]
+                .into_iter()
+                .collect(),
         };
         // 0.75 · (0.5 + 1)/2 + 0.25 · (0.5 + 0.5)/2 = 0.5625 + 0.125
         close(similarity_authors(&m, &novel, &cube, &loc(), true), 0.6875);

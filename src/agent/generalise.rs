@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 use super::memory::{Memory, shape_key};
 use super::schema::{ActionTemplate, Pattern, Schema, SchemaId, Term};
-use crate::body::Value;
+use crate::body::{Name, Value};
 
 /// How many concrete schemas of one shape it takes to generalise (the authors: two).
 pub(crate) const MIN_INSTANCES: usize = 2;
@@ -22,8 +22,8 @@ pub(crate) const MIN_INSTANCES: usize = 2;
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
 enum Slot {
     Arg(usize),
-    Pre(usize, String),
-    Post(usize, String),
+    Pre(usize, Name),
+    Post(usize, Name),
 }
 
 /// The canonical order of a condition: by sensor and non-location properties, so that the
@@ -32,7 +32,7 @@ fn canonical(pats: &[Pattern], mem: &Memory) -> Option<Vec<Pattern>> {
     let key = |p: &Pattern| -> String {
         let mut k = format!("{}{}{{", p.body, p.sensor);
         for (prop, t) in &p.props {
-            if mem.location_props.contains(prop) {
+            if mem.location_props.contains(prop.as_str()) {
                 k.push_str(&format!("{prop}:_,"));
             } else {
                 k.push_str(&format!("{prop}:{t},"));
@@ -114,7 +114,7 @@ fn build(mem: &Memory, members: &[SchemaId]) -> Option<Schema> {
     for (which, conds) in [(0, &pres), (1, &posts)] {
         for (pi, p) in conds[0].iter().enumerate() {
             for prop in p.props.keys() {
-                if !mem.location_props.contains(prop) {
+                if !mem.location_props.contains(prop.as_str()) {
                     continue;
                 }
                 let slot = if which == 0 {
@@ -153,7 +153,7 @@ fn build(mem: &Memory, members: &[SchemaId]) -> Option<Schema> {
             None => {
                 let base = match slot {
                     Slot::Arg(i) => arg_names[*i].clone(),
-                    Slot::Pre(_, p) | Slot::Post(_, p) => p.clone(),
+                    Slot::Pre(_, p) | Slot::Post(_, p) => p.to_string(),
                 };
                 let mut name = base.clone();
                 let mut k = 1;

@@ -41,7 +41,7 @@ mod tests {
             body,
             props: props
                 .iter()
-                .map(|(k, v)| (k.to_string(), Value::Int(*v)))
+                .map(|(k, v)| (k.to_string().into(), Value::Int(*v)))
                 .collect(),
         })
     }

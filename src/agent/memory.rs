@@ -15,7 +15,7 @@ use super::config::{Habituation, Keys, Links, Novelty, Readings};
 use super::excitation::ChainStatics;
 use super::schema::{Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term};
 use super::step_hash::StepHasher as KeyHasher;
-use crate::body::{Observation, Value};
+use crate::body::{Name, Observation, Value};
 
 /// How an observation is counted for novelty and habituation (eqs. 2–5).
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -23,25 +23,25 @@ pub enum StatKey {
     /// One property value of an object perception (`visual colour red`): the `paper` model's
     /// per-feature novelty.
     Feature {
-        sensor: String,
-        prop: String,
+        sensor: Name,
+        prop: Name,
         value: Value,
     },
     /// The object perception without its location properties: the `authors` model's identity.
     Object {
-        sensor: String,
-        props: Vec<(String, Value)>,
+        sensor: Name,
+        props: Vec<(Name, Value)>,
     },
     /// The whole object perception (`keys: object`; the denominator of `keys: pair`).
     Whole {
-        sensor: String,
-        props: Vec<(String, Value)>,
+        sensor: Name,
+        props: Vec<(Name, Value)>,
     },
     /// An object perception and the action done with it (`keys: pair`).
     Pair {
         action: String,
-        sensor: String,
-        props: Vec<(String, Value)>,
+        sensor: Name,
+        props: Vec<(Name, Value)>,
     },
 }
 
@@ -288,7 +288,7 @@ pub(crate) struct Index {
     /// By sensor, the property names of the keys in `pre_key` (each set once, in property
     /// order): a lookup hashes an observation's values under these names only, instead of
     /// every subset of its properties.
-    filed_names: HashMap<String, Vec<Vec<String>>>,
+    filed_names: HashMap<Name, Vec<Vec<Name>>>,
     /// Schemas with no preconditions (always applicable).
     no_pre: Vec<u32>,
     /// Feature → concrete schemas whose postconditions contain it.
@@ -764,7 +764,7 @@ impl Memory {
             // only the property names some key was filed under can find a list. (Of an
             // observation with more than 16 constant properties, only the first 16 are
             // looked at, as when every subset of them was tried.)
-            let first16: Option<Vec<&String>> =
+            let first16: Option<Vec<&Name>> =
                 (o.props.values().filter(|v| constant(v)).count() > 16).then(|| {
                     o.props
                         .iter()
@@ -945,7 +945,7 @@ impl Memory {
             props: o
                 .props
                 .iter()
-                .filter(|(k, _)| !self.location_props.contains(*k))
+                .filter(|(k, _)| !self.location_props.contains(k.as_str()))
                 .map(|(k, v)| (k.clone(), v.clone()))
                 .collect(),
         }
@@ -959,7 +959,7 @@ impl Memory {
             props: o
                 .props
                 .iter()
-                .filter(|(k, _)| !self.location_props.contains(*k))
+                .filter(|(k, _)| !self.location_props.contains(k.as_str()))
                 .map(|(k, v)| (k.clone(), self.matcher.quantise(&o.sensor, k, v)))
                 .collect(),
         }
@@ -989,7 +989,7 @@ impl Memory {
             for (k, v) in o
                 .props
                 .iter()
-                .filter(|(k, _)| !self.location_props.contains(*k))
+                .filter(|(k, _)| !self.location_props.contains(k.as_str()))
             {
                 c.push_str(&format!(
                     "{}.{k}={} ",
@@ -1227,7 +1227,7 @@ pub(crate) fn shape_key(s: &Schema, location: &BTreeSet<String>) -> String {
             buf.push('{');
             for (prop, t) in &p.props {
                 buf.push_str(prop);
-                if location.contains(prop) {
+                if location.contains(prop.as_str()) {
                     buf.push_str(":_,");
                 } else {
                     buf.push(':');
@@ -1472,8 +1472,8 @@ mod tests {
             sensor: "visual".into(),
             body: false,
             props: [
-                ("colour".to_string(), Value::Sym("red".into())),
-                ("x".to_string(), Value::Int(x)),
+                ("colour".into(), Value::Sym("red".into())),
+                ("x".into(), Value::Int(x)),
             ]
             .into_iter()
             .collect(),
@@ -1485,8 +1485,8 @@ mod tests {
             sensor: "hand".into(),
             body: true,
             props: [
-                ("grip".to_string(), Value::Float(grip)),
-                ("x".to_string(), Value::Int(0)),
+                ("grip".into(), Value::Float(grip)),
+                ("x".into(), Value::Int(0)),
             ]
             .into_iter()
             .collect(),
@@ -1550,7 +1550,7 @@ mod tests {
                 .map(|p| {
                     let mut q = format!("{}{{", p.sensor);
                     for (prop, t) in &p.props {
-                        if location.contains(prop) {
+                        if location.contains(prop.as_str()) {
                             q.push_str(&format!("{prop}:_,"));
                         } else {
                             q.push_str(&format!("{prop}:{t},"));
@@ -1577,7 +1577,10 @@ mod tests {
         let pat = |sensor: &str, props: Vec<(&str, Term)>| Pattern {
             sensor: sensor.into(),
             body: false,
-            props: props.into_iter().map(|(k, t)| (k.to_string(), t)).collect(),
+            props: props
+                .into_iter()
+                .map(|(k, t)| (k.to_string().into(), t))
+                .collect(),
         };
         let s = Schema {
             action: super::super::schema::ActionTemplate {

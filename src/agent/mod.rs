@@ -796,7 +796,9 @@ impl Agent {
                     (ParamKind::Float { min, max }, v) => {
                         v.as_f64().is_some_and(|f| *min <= f && f <= *max)
                     }
-                    (ParamKind::Sym { choices }, Value::Sym(s)) => choices.contains(s),
+                    (ParamKind::Sym { choices }, Value::Sym(s)) => {
+                        choices.iter().any(|c| *c == **s)
+                    }
                     (ParamKind::Bool, Value::Bool(_)) => true,
                     _ => false,
                 })
@@ -824,8 +826,9 @@ impl Agent {
         let mut body_at: BTreeMap<String, Value> = BTreeMap::new();
         for b in ws.iter().filter(|o| o.body) {
             for (k, v) in &b.props {
-                if self.memory.location_props.contains(k) && observed.contains(k.as_str()) {
-                    body_at.insert(k.clone(), v.clone());
+                if self.memory.location_props.contains(k.as_str()) && observed.contains(k.as_str())
+                {
+                    body_at.insert(k.to_string(), v.clone());
                 }
             }
         }
@@ -872,8 +875,10 @@ impl Agent {
             None => {
                 let mut places: Places = StepMap::default();
                 for (i, o) in scene.objects.iter().enumerate() {
-                    let vals: Option<Vec<Value>> =
-                        keys.iter().map(|k| o.props.get(k).cloned()).collect();
+                    let vals: Option<Vec<Value>> = keys
+                        .iter()
+                        .map(|k| o.props.get(k.as_str()).cloned())
+                        .collect();
                     if let Some(vals) = vals {
                         places.entry(vals).or_default().push(i);
                     }
@@ -1515,10 +1520,10 @@ impl Agent {
         before: &[Observation],
         changed: &[&Observation],
     ) -> Vec<Pattern> {
-        let set: BTreeSet<&String> = self
+        let set: BTreeSet<&str> = self
             .spec
             .action(&call.name)
-            .map(|a| a.params.iter().map(|p| &p.name).collect())
+            .map(|a| a.params.iter().map(|p| p.name.as_str()).collect())
             .unwrap_or_default();
         let kept = self.kept(call, before, changed);
         before
@@ -1527,7 +1532,7 @@ impl Agent {
             .map(|o| {
                 let mut p = Pattern::of(o);
                 if o.body {
-                    p.props.retain(|k, _| !set.contains(k));
+                    p.props.retain(|k, _| !set.contains(k.as_str()));
                 }
                 p
             })

@@ -248,7 +248,7 @@ pub(super) mod tests {
             body,
             props: props
                 .iter()
-                .map(|(k, v)| (k.to_string(), v.clone()))
+                .map(|(k, v)| (k.to_string().into(), v.clone()))
                 .collect::<BTreeMap<_, _>>(),
         }
     }

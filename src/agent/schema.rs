@@ -11,7 +11,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use super::step_hash::StepMap;
-use crate::body::{ActionCall, BodySpec, Observation, Value};
+use crate::body::{ActionCall, BodySpec, Name, Observation, Value};
 
 /// A schema's stable id (`s7` is `SchemaId(7)`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -113,10 +113,10 @@ impl fmt::Display for Term {
 /// One expected observation: a sensor and some of its properties.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct Pattern {
-    pub sensor: String,
+    pub sensor: Name,
     #[serde(default)]
     pub body: bool,
-    pub props: BTreeMap<String, Term>,
+    pub props: BTreeMap<Name, Term>,
 }
 
 impl Pattern {

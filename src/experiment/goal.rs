@@ -180,7 +180,7 @@ impl GoalReader {
                             if self.changing.contains(read.prop()) {
                                 return true;
                             }
-                            match (read_value(p, read), seen[i].props.get(field)) {
+                            match (read_value(p, read), seen[i].props.get(field.as_str())) {
                                 (Some(want), Some(got)) => same(&want, got),
                                 _ => false,
                             }
@@ -192,7 +192,7 @@ impl GoalReader {
                 };
                 used[i] = true;
                 for (field, read) in &s.fields {
-                    if let Some(v) = seen[i].props.get(field) {
+                    if let Some(v) = seen[i].props.get(field.as_str()) {
                         write_value(p, read, v);
                     }
                 }
@@ -255,7 +255,7 @@ fn write_value(props: &mut BTreeMap<String, Val>, read: &Read, v: &Value) {
         (Read::Prop(_), _, Value::Int(i)) => Val::Int(*i),
         (Read::Prop(_), _, Value::Float(f)) => Val::Float(*f),
         (Read::Prop(_), _, Value::Bool(b)) => Val::Bool(*b),
-        (Read::Prop(_), _, Value::Sym(s)) => Val::Symbol(s.clone()),
+        (Read::Prop(_), _, Value::Sym(s)) => Val::Symbol(s.to_string()),
         _ => return,
     };
     props.insert(read.prop().to_string(), new);

@@ -82,10 +82,10 @@ pub fn observed(v: &Value) -> Option<body::Value> {
         Value::Int(i) => body::Value::Int(*i as i64),
         Value::Int64(i) => body::Value::Int(*i),
         Value::Float(f) => body::Value::Float(*f),
-        Value::Str(s) => body::Value::Sym(s.clone()),
+        Value::Str(s) => body::Value::Sym(s.as_str().into()),
         Value::Vocab(49) => body::Value::Bool(true),
         Value::Vocab(0) => body::Value::Bool(false),
-        Value::Vocab(_) => body::Value::Sym(v.as_word()?),
+        Value::Vocab(_) => body::Value::Sym(v.as_word()?.into()),
         Value::Blob(_) | Value::List(_) => return None,
     })
 }
@@ -218,7 +218,7 @@ pub fn perception_bottle(profile: &HardwareProfile, obs: &[Observation]) -> Bott
             Value::Int(o.body as i32),
         ]);
         for f in &map.fields {
-            if let Some(v) = o.props.get(&f.prop) {
+            if let Some(v) = o.props.get(f.prop.as_str()) {
                 out.push(Value::str(f.source.clone()));
                 out.push(bottle_value(&denormalise(f.from, v)));
             }
@@ -325,7 +325,7 @@ fn probe_value(kind: &ParamKind, x: f64) -> body::Value {
         ParamKind::Float { .. } => body::Value::Float(x),
         ParamKind::Bool => body::Value::Bool(x != 0.0),
         ParamKind::Sym { choices } => {
-            body::Value::Sym(choices.first().cloned().unwrap_or_default())
+            body::Value::Sym(choices.first().cloned().unwrap_or_default().into())
         }
     }
 }
@@ -364,7 +364,7 @@ fn solve(spec: &ActionSpec, holes: &[(&Expr, Value)]) -> Option<Vec<body::Value>
             continue;
         };
         let value = match (&spec.params[i].kind, got) {
-            (ParamKind::Sym { .. }, v) => body::Value::Sym(v.as_word()?),
+            (ParamKind::Sym { .. }, v) => body::Value::Sym(v.as_word()?.into()),
             (ParamKind::Bool, v) => body::Value::Bool(v.as_f64()? != 0.0),
             (kind, v) => {
                 let y = v.as_f64()?;

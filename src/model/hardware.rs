@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::body::{ActionCall, ActionSpec, Observation, Value};
+use crate::body::{ActionCall, ActionSpec, Name, Observation, Value};
 use crate::syntax::Span;
 
 use super::types::Expr;
@@ -116,11 +116,11 @@ impl ObservationMap {
                     Some(x) if f.from.is_some() => Value::Float(f.normalise(x)),
                     _ => v.clone(),
                 };
-                props.insert(f.prop.clone(), v);
+                props.insert(Name::from(f.prop.as_str()), v);
             }
         }
         Observation {
-            sensor: self.sensor.clone(),
+            sensor: Name::from(self.sensor.as_str()),
             body,
             props,
         }

@@ -102,7 +102,7 @@ pub fn parse_action(spec: &BodySpec, text: &str) -> Result<ActionCall, Problem> 
                 "false" => Some(Value::Bool(false)),
                 _ => None,
             },
-            ParamKind::Sym { .. } => Some(Value::Sym(w.to_string())),
+            ParamKind::Sym { .. } => Some(Value::Sym((*w).into())),
         };
         let Some(v) = v else {
             let pr = Problem::new(
@@ -177,7 +177,7 @@ pub fn check_call(spec: &BodySpec, call: &ActionCall) -> Result<(), Problem> {
             (ParamKind::Float { min, max }, v) => {
                 v.as_f64().is_some_and(|f| f >= *min && f <= *max)
             }
-            (ParamKind::Sym { choices }, Value::Sym(s)) => choices.contains(s),
+            (ParamKind::Sym { choices }, Value::Sym(s)) => choices.iter().any(|c| *c == **s),
             (ParamKind::Bool, Value::Bool(_)) => true,
             _ => false,
         };

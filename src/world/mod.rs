@@ -497,11 +497,11 @@ impl World {
                 _ => v,
             };
             if let Some(o) = to_observed(&v) {
-                props.insert(f.name.clone(), o);
+                props.insert(body::Name::from(f.name.as_str()), o);
             }
         }
         Observation {
-            sensor: sensor.to_string(),
+            sensor: body::Name::from(sensor),
             body,
             props,
         }
@@ -631,7 +631,7 @@ fn model_value(v: &body::Value) -> Val {
         body::Value::Bool(b) => Val::Bool(*b),
         body::Value::Int(i) => Val::Int(*i),
         body::Value::Float(f) => Val::Float(*f),
-        body::Value::Sym(s) => Val::Symbol(s.clone()),
+        body::Value::Sym(s) => Val::Symbol(s.to_string()),
     }
 }
 
@@ -641,7 +641,7 @@ pub fn to_observed(v: &Val) -> Option<body::Value> {
         Val::Bool(b) => body::Value::Bool(*b),
         Val::Int(i) => body::Value::Int(*i),
         Val::Float(f) => body::Value::Float(*f),
-        Val::Symbol(s) => body::Value::Sym(s.clone()),
+        Val::Symbol(s) => body::Value::Sym(body::Name::from(s.as_str())),
         _ => return None,
     })
 }

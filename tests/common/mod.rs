@@ -65,7 +65,7 @@ pub fn obj(
 }
 
 fn sym(s: &str) -> Value {
-    Value::Sym(s.to_string())
+    Value::Sym(s.to_string().into())
 }
 
 impl Grid {
@@ -172,10 +172,10 @@ impl Body for Grid {
         let mut out = Vec::new();
         for o in self.objects.iter().filter(|o| o.present) {
             let mut props = BTreeMap::new();
-            props.insert("colour".to_string(), sym(&o.colour));
-            props.insert("shape".to_string(), sym(&o.shape));
-            props.insert("x".to_string(), Value::Int(o.x));
-            props.insert("y".to_string(), Value::Int(o.y));
+            props.insert("colour".into(), sym(&o.colour));
+            props.insert("shape".into(), sym(&o.shape));
+            props.insert("x".into(), Value::Int(o.x));
+            props.insert("y".into(), Value::Int(o.y));
             out.push(Observation {
                 sensor: "visual".into(),
                 body: false,
@@ -185,8 +185,8 @@ impl Body for Grid {
         for (i, o) in self.objects.iter().enumerate() {
             if o.present && o.graspable && (o.x, o.y) == self.hand {
                 let mut props = BTreeMap::new();
-                props.insert("feel".to_string(), sym(&o.feel));
-                props.insert("holding".to_string(), Value::Bool(self.held == Some(i)));
+                props.insert("feel".into(), sym(&o.feel));
+                props.insert("holding".into(), Value::Bool(self.held == Some(i)));
                 out.push(Observation {
                     sensor: "touch".into(),
                     body: false,
@@ -195,9 +195,9 @@ impl Body for Grid {
             }
         }
         let mut props = BTreeMap::new();
-        props.insert("x".to_string(), Value::Int(self.hand.0));
-        props.insert("y".to_string(), Value::Int(self.hand.1));
-        props.insert("grip".to_string(), Value::Float(self.grip));
+        props.insert("x".into(), Value::Int(self.hand.0));
+        props.insert("y".into(), Value::Int(self.hand.1));
+        props.insert("grip".into(), Value::Float(self.grip));
         out.push(Observation {
             sensor: "proprioception".into(),
             body: true,
@@ -255,8 +255,8 @@ impl Body for Grid {
                     .position(|o| o.present && (o.x, o.y) == self.hand)
                 {
                     let mut props = BTreeMap::new();
-                    props.insert("colour".to_string(), sym(&self.objects[i].colour));
-                    props.insert("shape".to_string(), sym(&self.objects[i].shape));
+                    props.insert("colour".into(), sym(&self.objects[i].colour));
+                    props.insert("shape".into(), sym(&self.objects[i].shape));
                     self.emitted.push(Observation {
                         sensor: "press".into(),
                         body: false,
@@ -273,8 +273,8 @@ impl Body for Grid {
 /// The bootstrap reach to one cell of [`reach_bootstrap`] (a world with that one reach).
 pub fn reach_to(x: i64, y: i64) -> BootstrapSchema {
     let mut props = BTreeMap::new();
-    props.insert("x".to_string(), Value::Int(x));
-    props.insert("y".to_string(), Value::Int(y));
+    props.insert("x".into(), Value::Int(x));
+    props.insert("y".into(), Value::Int(y));
     BootstrapSchema {
         action: ActionCall::new("reach", vec![Value::Int(x), Value::Int(y)]),
         post: vec![Observation {

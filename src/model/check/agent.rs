@@ -491,11 +491,11 @@ impl Checker<'_> {
                         v => v,
                     });
                     if let Some(v) = v.and_then(|v| crate::world::to_observed(&v)) {
-                        props.insert(n.clone(), v);
+                        props.insert(crate::body::Name::from(n.as_str()), v);
                     }
                 }
                 post.push(Observation {
-                    sensor: sensor.clone(),
+                    sensor: crate::body::Name::from(sensor.as_str()),
                     body: *body,
                     props,
                 });
@@ -528,7 +528,9 @@ impl Checker<'_> {
         let mut ok = true;
         for it in items {
             let (t, v) = match &it.kind {
-                ast::LiteralKind::Symbol(s) => (Ty::Symbol, body::Value::Sym(s.clone())),
+                ast::LiteralKind::Symbol(s) => {
+                    (Ty::Symbol, body::Value::Sym(body::Name::from(s.as_str())))
+                }
                 ast::LiteralKind::Bool(b) => (Ty::Bool, body::Value::Bool(*b)),
                 ast::LiteralKind::Number(n) => match n.parse::<i64>() {
                     Ok(i) => (Ty::Int, body::Value::Int(i)),

@@ -1008,7 +1008,7 @@ pub fn to_body_value(v: &Val, k: &ParamKind) -> Option<body::Value> {
             (f >= *min && f <= *max).then_some(body::Value::Float(f))
         }
         (Val::Symbol(s), ParamKind::Sym { choices }) if choices.contains(s) => {
-            Some(body::Value::Sym(s.clone()))
+            Some(body::Value::Sym(body::Name::from(s.as_str())))
         }
         (Val::Bool(b), ParamKind::Bool) => Some(body::Value::Bool(*b)),
         _ => None,
