@@ -1096,6 +1096,7 @@ impl Agent {
                 }
             }
         }
+        let mut predicted: Option<Vec<Observation>> = None;
         for ((id, binding, _), (targets, _)) in applicable.iter().zip(aimed) {
             let s = self.memory.schema(*id);
             if !s.pre.is_empty() || s.generalised || targets.is_empty() {
@@ -1128,13 +1129,17 @@ impl Agent {
             }
             next.sort_unstable();
             next.dedup();
-            let Some(predicted) = self.predict(s, binding, ws) else {
+            // The start's prediction (`Agent::predict`), written over one copy of the world
+            // and undone after: whether a condition holds does not depend on the order.
+            let state = predicted.get_or_insert_with(|| ws.to_vec());
+            let Some(undo) = plan::write_prediction(s, binding, state) else {
                 continue;
             };
             let found: Vec<(SchemaId, ChainStatics)> = next
                 .into_iter()
-                .filter_map(|t| Some((t, self.memory.predicted_link(*id, t, &predicted)?)))
+                .filter_map(|t| Some((t, self.memory.predicted_link(*id, t, state)?)))
                 .collect();
+            undo.undo(state);
             if !found.is_empty() {
                 out.insert(*id, found);
             }

@@ -345,34 +345,87 @@ impl Agent {
     /// postconditions are the whole state after its action; a bootstrap schema's are only the
     /// properties it sets, written over the present state. Sorted.
     pub fn predict(&self, s: &Schema, b: &Binding, ws: &[Observation]) -> Option<Vec<Observation>> {
-        let post: Vec<Observation> = s
-            .post
-            .iter()
-            .map(|p| p.instantiate(b))
-            .collect::<Option<_>>()?;
         if !s.pre.is_empty() {
+            let post: Vec<Observation> = s
+                .post
+                .iter()
+                .map(|p| p.instantiate(b))
+                .collect::<Option<_>>()?;
             return Some(sorted(post));
         }
         let mut state = ws.to_vec();
-        for p in post {
-            let shared = |o: &Observation| {
-                p.props
-                    .iter()
-                    .filter(|(k, v)| o.props.get(*k) == Some(*v))
-                    .count()
-            };
-            let target = state
-                .iter_mut()
-                .filter(|o| o.sensor == p.sensor && o.body == p.body)
-                .max_by_key(|o| shared(o));
-            match target {
-                Some(o) => o.props.extend(p.props),
-                None => state.push(p),
-            }
-        }
+        write_prediction(s, b, &mut state)?;
         Some(sorted(state))
     }
+}
 
+/// Write a schema's postconditions over `state` as [`Agent::predict`] does for a bootstrap
+/// schema (each onto the observation of its sensor that shares most of its values, or added),
+/// in place and unsorted: what it replaced, by position, and how many it added, so that the
+/// caller can undo it (the predicted links of a step write each bootstrap start over one copy
+/// of the world instead of copying and sorting it per start: issue 9). `None` (and `state`
+/// untouched) when a postcondition cannot be instantiated.
+pub(super) fn write_prediction(
+    s: &Schema,
+    b: &Binding,
+    state: &mut Vec<Observation>,
+) -> Option<Prediction> {
+    let post: Vec<Observation> = s
+        .post
+        .iter()
+        .map(|p| p.instantiate(b))
+        .collect::<Option<_>>()?;
+    let mut undo = Prediction {
+        replaced: Vec::new(),
+        added: 0,
+    };
+    for p in post {
+        let shared = |o: &Observation| {
+            p.props
+                .iter()
+                .filter(|(k, v)| o.props.get(*k) == Some(*v))
+                .count()
+        };
+        let target = state
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.sensor == p.sensor && o.body == p.body)
+            .max_by_key(|(_, o)| shared(o))
+            .map(|(i, _)| i);
+        match target {
+            Some(i) => {
+                if !undo.replaced.iter().any(|(j, _)| *j == i) {
+                    undo.replaced.push((i, state[i].clone()));
+                }
+                state[i].props.extend(p.props);
+            }
+            None => {
+                state.push(p);
+                undo.added += 1;
+            }
+        }
+    }
+    Some(undo)
+}
+
+/// What [`write_prediction`] changed: the observations it wrote over (position, as they were)
+/// and how many it appended.
+pub(super) struct Prediction {
+    replaced: Vec<(usize, Observation)>,
+    added: usize,
+}
+
+impl Prediction {
+    /// Put `state` back as it was before the prediction was written over it.
+    pub(super) fn undo(self, state: &mut Vec<Observation>) {
+        state.truncate(state.len() - self.added);
+        for (i, o) in self.replaced {
+            state[i] = o;
+        }
+    }
+}
+
+impl Agent {
     /// One execution towards a goal: keep following the plan while the world is what it
     /// predicted, plan again when it is not (the last move failed, and is not planned again
     /// from where it was made, or there was no plan), run the next schema and learn from it
