@@ -157,3 +157,53 @@ fn a_sweep_varies_a_reading() {
     assert_eq!(points[0]["point"], "ties=age");
     assert_eq!(points[1]["readings"]["ties"], "random");
 }
+
+/// `chain: eq8_own`: a chain's later members are as similar as can be to their own focus, so
+/// the drop chain (ending in the release that removes the cube) is not scored below the same
+/// chain without the release; with `eq8` the removed cube, which the release's postconditions
+/// no longer hold, lowered it (Experiment 2, seed 3, first exploit step).
+#[test]
+fn own_focus_similarity_keeps_the_release_in_the_drop_chain() {
+    let first_exploit = |chain: &str, name: &str| -> (f64, f64, f64) {
+        let set = format!("chain={chain}");
+        let text = trace(
+            &[
+                "run",
+                "scenarios/experiment-2-sim.dps",
+                "--seed",
+                "3",
+                "--set",
+                set.as_str(),
+            ],
+            name,
+        );
+        let step = text
+            .lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .find(|r| r["type"] == "step" && r["stage"] == "exploit")
+            .expect("an exploit step");
+        let best = |actions: &[&str]| -> (f64, f64) {
+            step["candidates"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|c| c["kind"] == "chain" && c["actions"] == serde_json::json!(actions))
+                .map(|c| {
+                    (
+                        c["excitation"].as_f64().unwrap(),
+                        c["similarity"].as_f64().unwrap(),
+                    )
+                })
+                .fold((f64::MIN, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+        };
+        let (drop, drop_sim) = best(&["reach 1 3", "grasp", "reach 3 1", "release"]);
+        let (carry, _) = best(&["reach 1 3", "grasp", "reach 3 1"]);
+        (drop, carry, drop_sim)
+    };
+    let (drop, carry, sim) = first_exploit("eq8", "eq8.jsonl");
+    assert!(drop < carry, "eq8: drop {drop} vs carry {carry}");
+    assert!(sim < 1.0);
+    let (drop, carry, sim) = first_exploit("eq8_own", "eq8_own.jsonl");
+    assert!(drop > carry, "eq8_own: drop {drop} vs carry {carry}");
+    assert!((sim - 1.0).abs() < 1e-9);
+}

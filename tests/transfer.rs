@@ -147,7 +147,8 @@ fn longest_grasp_release_loop(steps: &[&Value]) -> usize {
 fn a_generalised_grasp_habituates_the_cube_it_grasps() {
     // Skipped, the generalised grasp and release never habituate the cube at (0, 3): the
     // agent grasps and drops it until the stage's limit. Bound, they fade as a concrete
-    // schema's would, and the agent goes on to the hole.
+    // schema's would, and the agent goes on to the hole. (With session 8's links and chain
+    // scores; under `links: felt` and `chain: eq8_own` this seed's skipped run ends at 13.)
     let (skip, _) = run(
         "2",
         &[
@@ -155,10 +156,25 @@ fn a_generalised_grasp_habituates_the_cube_it_grasps() {
             "generalised_stats=skip",
             "--set",
             "chain_members=concrete",
+            "--set",
+            "links=enable",
+            "--set",
+            "chain=eq8",
         ],
         "skip",
     );
-    let (bound, _) = run("2", &["--set", "generalised_stats=bound"], "bound");
+    let (bound, _) = run(
+        "2",
+        &[
+            "--set",
+            "generalised_stats=bound",
+            "--set",
+            "links=enable",
+            "--set",
+            "chain=eq8",
+        ],
+        "bound",
+    );
     let skip = stage(&skip, "elsewhere");
     let bound = stage(&bound, "elsewhere");
     assert_eq!(skip.len(), 40, "the loop should run to the limit");

@@ -204,6 +204,12 @@ switch! {
         /// As `eq8`, but the object part is its most exciting member's: a new chain is at
         /// least as exciting as its best step, and fades only when all its steps have.
         Eq8Max = "eq8_max",
+        /// As `eq8`, but a member after the first is as similar (eq. 1) as can be to the
+        /// objects it is scored by: they are its focus, its own experience, also those its
+        /// action removed or moved, which its postconditions no longer hold as they were (so
+        /// a chain ending in the release that drops the cube is not less similar than the
+        /// same chain without it).
+        Eq8Own = "eq8_own",
     }
 }
 
@@ -214,6 +220,11 @@ switch! {
         Eq7 = "eq7",
         /// `1 − e^(−(T_c − T_last) / 3)`: just run, near 0; recovers over a few steps.
         Elapsed = "elapsed",
+        /// Eq. 7's, with `T_last` and `C_r` those of the chain's action sequence: the last run
+        /// of any chain with its actions, and their successes over their runs. A chain found
+        /// again through other schemas with the same actions is the same behaviour, not a new
+        /// one (as `failure: actions` reads a failure).
+        Actions = "actions",
     }
 }
 
@@ -248,6 +259,11 @@ switch! {
         /// carrying reach moved): "carry the cube to the hole" then requires the cube in the
         /// hand, so a grasp of another toy does not link to it.
         Changed = "changed",
+        /// As `focus`, and the percepts without a place (no location property) that the action
+        /// left as they were: what the body feels and carries with it (the touch of a held
+        /// toy during a carrying reach), as the body's grip is kept. A reach learned holding
+        /// the block then needs the block felt in the hand, not only a closed hand.
+        Carried = "carried",
     }
 }
 
@@ -289,6 +305,11 @@ switch! {
         /// the agent did, as in section 2.9 ("once the agent released the object, it
         /// discovered the Reach, Grasp, and Release chain").
         Experienced = "experienced",
+        /// As `enable`, and what `t` was learned feeling through its action is felt after
+        /// `s`: the percepts without a place in `post(t)` of sensors `t` did not change (the
+        /// touch of the block a carrying reach moved) hold in the state `s` leads to, so a
+        /// grasp of the ball does not link to the reach learned carrying the block.
+        Felt = "felt",
     }
 }
 
@@ -452,11 +473,11 @@ impl Readings {
     /// The default: the paper's equations with the readings chosen on the world suite.
     pub const PLAY: Readings = Readings {
         keys: Keys::Pair,
-        chain: ChainScore::Eq8,
+        chain: ChainScore::Eq8Own,
         failure: Failure::Actions,
         ties: Ties::Random,
         conditions: Conditions::Focus,
-        links: Links::Enable,
+        links: Links::Felt,
         chain_budget: 2_000,
         chain_members: ChainMembers::Generalised,
         generalised_stats: GeneralisedStats::Bound,

@@ -475,7 +475,7 @@ fn missing_concrete(a: &[Pattern], b: &[Pattern]) -> usize {
 /// A chain's recency: eq. 7's form, or one that recovers with the steps since its last run.
 fn chain_recency(r: Recency, last_run: u64, now: u64) -> f64 {
     match r {
-        Recency::Eq7 => (-1.1 * ratio(last_run, now)).exp(),
+        Recency::Eq7 | Recency::Actions => (-1.1 * ratio(last_run, now)).exp(),
         Recency::Elapsed if last_run == 0 => 1.0,
         Recency::Elapsed => 1.0 - (-(now.saturating_sub(last_run) as f64) / 3.0).exp(),
     }
@@ -494,7 +494,7 @@ pub fn score_chain(
     let len = members.len().max(1) as f64;
     let r = ctx.readings;
     match r.chain {
-        ChainScore::Diff | ChainScore::Eq8 | ChainScore::Eq8Max => {
+        ChainScore::Diff | ChainScore::Eq8 | ChainScore::Eq8Max | ChainScore::Eq8Own => {
             // Diff is "an excitation": the change, capped at 1, fading with the chain's own
             // recency as λ does (eq. 7); then times C_r (line 36).
             let recency = chain_recency(r.recency, chain.last_run, ctx.now);

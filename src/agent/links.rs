@@ -7,7 +7,10 @@
 //! requires: reach the cube → grasp (the hand is now where the grasp needs it), grasp → carry
 //! (the grip), not reach → reach.
 
-use super::schema::{Matcher, Schema, Term};
+use std::collections::BTreeSet;
+
+use super::schema::{Binding, Matcher, Pattern, Schema, Term};
+use crate::body::Observation;
 
 /// Whether `s` brings about some property value that `t`'s preconditions require: a value among
 /// `s`'s effects (for a bootstrap schema, its predictions) that a pattern of `pre(t)` asks for.
@@ -27,6 +30,29 @@ pub(crate) fn enables(m: &Matcher, s: &Schema, t: &Schema) -> bool {
             })
         })
     })
+}
+
+/// `links: felt`: what `t` was learned feeling through its action is felt in `after` (the state
+/// the schema before it leads to): the percepts of `post(t)` without a place (no location
+/// property) of a sensor whose reading `t`'s action did not change (none of its effects is of
+/// that sensor), such as the touch of the block a carrying reach moved along.
+pub(crate) fn felt(
+    m: &Matcher,
+    location: &BTreeSet<String>,
+    t: &Schema,
+    after: &[Observation],
+) -> bool {
+    let carried: Vec<Pattern> = t
+        .post
+        .iter()
+        .filter(|p| {
+            !p.body
+                && !p.props.keys().any(|k| location.contains(k))
+                && !t.effects.iter().any(|e| e.sensor == p.sensor && !e.body)
+        })
+        .cloned()
+        .collect();
+    carried.is_empty() || m.satisfied(&carried, after, &Binding::default())
 }
 
 #[cfg(test)]
@@ -110,5 +136,57 @@ mod tests {
         assert!(enables(&m, &reach_ball, &grasp_ball));
         // The grasp changes the grip, which reach 1 3 requires to be 0: no.
         assert!(!enables(&m, &grasp_ball, &reach_cube));
+    }
+
+    fn touch(feel: &str, holding: bool) -> Observation {
+        Observation {
+            sensor: "touch".into(),
+            body: false,
+            props: [
+                ("feel".to_string(), Value::Sym(feel.into())),
+                ("holding".to_string(), Value::Bool(holding)),
+            ]
+            .into_iter()
+            .collect(),
+        }
+    }
+
+    #[test]
+    fn a_carrying_reach_is_felt_only_after_grasping_what_it_carried() {
+        let m = Matcher::default();
+        let location: BTreeSet<String> = ["x", "y"].iter().map(|s| s.to_string()).collect();
+        let hole = obs("visual", false, &[("x", 3), ("y", 1)]);
+        let hand = obs("hand", true, &[("x", 3), ("y", 1), ("grip", 1)]);
+        // reach 3 1 learned carrying the hard block: the touch did not change on the way.
+        let carry = schema(
+            "reach",
+            vec![hole.clone(), obs("hand", true, &[("grip", 1)])],
+            vec![
+                hole.clone(),
+                hand.clone(),
+                Pattern::of(&touch("hard", true)),
+            ],
+            vec![
+                obs("visual", false, &[("x", 3), ("y", 1)]),
+                obs("hand", true, &[("x", 3), ("y", 1)]),
+            ],
+        );
+        let state = |t: Observation| {
+            vec![
+                hole.instantiate(&Default::default()).unwrap(),
+                hand.instantiate(&Default::default()).unwrap(),
+                t,
+            ]
+        };
+        assert!(felt(&m, &location, &carry, &state(touch("hard", true))));
+        assert!(!felt(&m, &location, &carry, &state(touch("soft", true))));
+        // A schema whose action changed the touch (a grasp) asks nothing of it.
+        let grasp = schema(
+            "grasp",
+            vec![hole.clone()],
+            vec![hole.clone(), Pattern::of(&touch("hard", true))],
+            vec![Pattern::of(&touch("hard", true))],
+        );
+        assert!(felt(&m, &location, &grasp, &state(touch("soft", false))));
     }
 }

@@ -636,7 +636,7 @@ impl Memory {
                     .iter()
                     .filter_map(|p| p.instantiate(&Default::default()))
                     .collect();
-                if self.leads_to(&obs, s) && self.linkable(ss, s) {
+                if self.leads_to(&obs, s) && self.linkable(ss, s, Some(&obs)) {
                     ins.push(src);
                 }
             }
@@ -677,7 +677,7 @@ impl Memory {
                     continue;
                 }
                 // A link needs the next schema to change something from here.
-                if self.leads_to(&post_obs, ts) && self.linkable(s, ts) {
+                if self.leads_to(&post_obs, ts) && self.linkable(s, ts, Some(&post_obs)) {
                     outs.push((t, ChainStatics::of(&[s, ts])));
                 }
             }
@@ -698,7 +698,7 @@ impl Memory {
             && !ts.generalised
             && !ts.pre.is_empty()
             && self.leads_to(predicted, ts)
-            && self.linkable(ss, ts))
+            && self.linkable(ss, ts, None))
         .then(|| ChainStatics::of(&[ss, ts]))
     }
 
@@ -711,10 +711,18 @@ impl Memory {
 
     /// The `links` reading's extra condition on an edge `s → t` (entailment is checked by the
     /// caller).
-    fn linkable(&self, s: &Schema, t: &Schema) -> bool {
+    /// `after` is the state `s`'s postconditions describe; `None` for a bootstrap schema's
+    /// prediction written over the present state, which says nothing of what will be felt.
+    fn linkable(&self, s: &Schema, t: &Schema, after: Option<&[Observation]>) -> bool {
         match self.readings.links {
             Links::Entail => true,
             Links::Enable => super::links::enables(&self.matcher, s, t),
+            Links::Felt => {
+                super::links::enables(&self.matcher, s, t)
+                    && after.is_none_or(|after| {
+                        super::links::felt(&self.matcher, &self.location_props, t, after)
+                    })
+            }
             Links::Experienced => self.successions.contains(&(s.id, t.id)),
         }
     }

@@ -33,12 +33,12 @@ use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind,
 pub use config::AgentConfig;
 use config::{
     Aim, BootstrapLinks, ChainDepth, ChainScore, Conditions, Failure, GeneralisedStats, Links,
-    Success, Ties,
+    Recency, Success, Ties,
 };
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
-use schema::{ActionTemplate, Binding, ChainId, Matcher, Pattern, Schema, SchemaId};
+use schema::{ActionTemplate, Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId};
 use step_hash::StepMap;
 
 /// Whether a step ran one schema or a chain.
@@ -117,6 +117,9 @@ pub struct Agent {
     /// `failure: actions`: when each action sequence last failed as a chain (rebuilt from the
     /// chains on load; the chains' own `failed_at` is the record).
     failed_actions: BTreeMap<Vec<ActionTemplate>, u64>,
+    /// `recency: actions`: per action sequence run as a chain, its last run, successes and
+    /// runs over every chain with those actions (rebuilt from the chains on load).
+    ran_actions: BTreeMap<Vec<ActionTemplate>, (u64, u32, u32)>,
     /// `links: experienced`: the schema that describes what the last executed action did (the
     /// one learned from it, or the one that ran and succeeded); not saved.
     last_described: Option<SchemaId>,
@@ -342,6 +345,18 @@ impl Agent {
                 *e = (*e).max(t);
             }
         }
+        let mut ran_actions: BTreeMap<Vec<ActionTemplate>, (u64, u32, u32)> = BTreeMap::new();
+        for c in memory.chains.iter().filter(|c| c.activations > 0) {
+            let key = c
+                .members
+                .iter()
+                .map(|m| memory.schema(*m).action.clone())
+                .collect();
+            let e = ran_actions.entry(key).or_insert((0, 0, 0));
+            e.0 = e.0.max(c.last_run);
+            e.1 += c.successes;
+            e.2 += c.activations;
+        }
         let mut config = config;
         if let Some(saved) = memory.weights.filter(|_| !config.adapt.is_empty()) {
             adapt::resume(&config.adapt, &mut config.weights, &saved);
@@ -352,6 +367,7 @@ impl Agent {
             matcher,
             memory,
             failed_actions,
+            ran_actions,
             last_described: None,
             fixed_calls: FixedCalls::default(),
         };
@@ -550,7 +566,7 @@ impl Agent {
         // `chain: eq8`: each member's object part, memoised per (member, first or not).
         let eq8 = matches!(
             self.config.readings.chain,
-            ChainScore::Eq8 | ChainScore::Eq8Max
+            ChainScore::Eq8 | ChainScore::Eq8Max | ChainScore::Eq8Own
         );
         let best_member = self.config.readings.chain == ChainScore::Eq8Max;
         let mut parts: StepMap<(SchemaId, bool), Option<excitation::ObjectPart>> =
@@ -587,6 +603,20 @@ impl Agent {
                     best_member,
                 )
             });
+            // `recency: actions`: the chain's recency and C_r are its action sequence's.
+            let pooled = (self.config.readings.recency == Recency::Actions)
+                .then(|| {
+                    let key: Vec<ActionTemplate> =
+                        members.iter().map(|m| m.action.clone()).collect();
+                    self.ran_actions.get(&key).map(|&(last, succ, act)| Chain {
+                        last_run: last.max(c.last_run),
+                        successes: succ,
+                        activations: act,
+                        ..c.clone()
+                    })
+                })
+                .flatten();
+            let c = pooled.as_ref().unwrap_or(c);
             let scores = excitation::score_chain(&ctx, c, &members, statics, object.flatten());
             out.push(Scored {
                 pick: Pick::Chain {
@@ -636,7 +666,7 @@ impl Agent {
             .collect();
         let eq8 = matches!(
             self.config.readings.chain,
-            ChainScore::Eq8 | ChainScore::Eq8Max
+            ChainScore::Eq8 | ChainScore::Eq8Max | ChainScore::Eq8Own
         );
         let best_member = self.config.readings.chain == ChainScore::Eq8Max;
         for g in general {
@@ -701,14 +731,20 @@ impl Agent {
                     .iter()
                     .any(|p| scene.observed.contains(p.name.as_str()))
             });
-            let part = excitation::object_part(
+            let (mut object, mut similarity, novelty, habituation) = excitation::object_part(
                 ctx,
                 m,
                 &Binding::default(),
                 &focus.iter().collect::<Vec<_>>(),
                 located,
             );
-            return Some(part);
+            // `chain: eq8_own`: its focus is its own experience, similarity 1 (the mean's
+            // similarity term raised to ω1).
+            if ctx.readings.chain == ChainScore::Eq8Own {
+                object += ctx.weights.similarity * (1.0 - similarity);
+                similarity = 1.0;
+            }
+            return Some((object, similarity, novelty, habituation));
         };
         if objects.is_empty() {
             return None;
@@ -1344,11 +1380,17 @@ impl Agent {
             let motor_now = self.memory.get_chain(cid).is_some_and(|c| c.motor);
             self.memory.note_program(cid, motor_now);
         }
+        let key: Vec<ActionTemplate> = members
+            .iter()
+            .map(|m| self.memory.schema(*m).action.clone())
+            .collect();
+        if self.config.readings.recency == Recency::Actions {
+            let e = self.ran_actions.entry(key.clone()).or_insert((0, 0, 0));
+            e.0 = e.0.max(now);
+            e.1 += u32::from(ok);
+            e.2 += 1;
+        }
         if !ok {
-            let key = members
-                .iter()
-                .map(|m| self.memory.schema(*m).action.clone())
-                .collect();
             self.failed_actions.insert(key, now);
         }
         outcome?;
@@ -1553,9 +1595,20 @@ impl Agent {
         }
         let (targets, _) = self.targets(call, ws);
         let also_changed = conditions == Conditions::Changed;
+        let carried = conditions == Conditions::Carried;
+        let placeless = |o: &Observation| {
+            !o.props
+                .keys()
+                .any(|k| self.memory.location_props.contains(k))
+        };
         Some(
             ws.iter()
-                .filter(|o| o.body || targets.contains(o) || (also_changed && changed.contains(o)))
+                .filter(|o| {
+                    o.body
+                        || targets.contains(o)
+                        || (also_changed && changed.contains(o))
+                        || (carried && placeless(o) && !changed.contains(o))
+                })
                 .collect(),
         )
     }
