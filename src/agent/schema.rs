@@ -624,6 +624,13 @@ impl<'a> Assignment<'a> {
             // Observations by sensor, and by each property value compared exactly.
             let mut by_sensor: StepMap<(&str, bool), Vec<usize>> = StepMap::default();
             let mut by_value: StepMap<(&str, &str, &Value), Vec<usize>> = StepMap::default();
+            // Without a tolerance, also by their whole content (hashed), and whether all the
+            // observations of a sensor have the same property names (which ones): a concrete
+            // pattern with those names admits exactly the observations equal to it, so one
+            // lookup finds them (a whole-world postcondition's patterns are such: issue 9).
+            let exact = !m.tolerant();
+            let mut by_content: StepMap<u64, Vec<usize>> = StepMap::default();
+            let mut names: StepMap<(&str, bool), Option<&Observation>> = StepMap::default();
             for (i, o) in ws.iter().enumerate() {
                 by_sensor.entry((&o.sensor, o.body)).or_default().push(i);
                 for (k, v) in &o.props {
@@ -631,9 +638,35 @@ impl<'a> Assignment<'a> {
                         by_value.entry((&o.sensor, k, v)).or_default().push(i);
                     }
                 }
+                if exact {
+                    by_content.entry(content_hash(o)).or_default().push(i);
+                    names
+                        .entry((&o.sensor, o.body))
+                        .and_modify(|first| {
+                            if first.is_some_and(|f| !f.props.keys().eq(o.props.keys())) {
+                                *first = None;
+                            }
+                        })
+                        .or_insert(Some(o));
+                }
             }
             reps.iter()
                 .map(|p| {
+                    if exact
+                        && let Some(h) = concrete_hash(p)
+                        && names
+                            .get(&(p.sensor.as_str(), p.body))
+                            .is_some_and(|f| f.is_some_and(|f| f.props.keys().eq(p.props.keys())))
+                    {
+                        // `admits` on the few equal-content candidates: a collision is only
+                        // a candidate too many, never a match.
+                        return by_content.get(&h).map_or_else(Vec::new, |l| {
+                            l.iter()
+                                .copied()
+                                .filter(|&i| m.admits(p, &ws[i], b))
+                                .collect()
+                        });
+                    }
                     let all = by_sensor
                         .get(&(p.sensor.as_str(), p.body))
                         .map_or(&[][..], |v| v.as_slice());
@@ -745,5 +778,132 @@ impl<'a> Assignment<'a> {
 fn undo(b: &mut Binding, added: &[String]) {
     for k in added {
         b.0.remove(k);
+    }
+}
+
+/// The step hash of an observation's whole content (sensor, body, properties in order), as
+/// [`concrete_hash`] gives it for the pattern of exactly that content.
+fn content_hash(o: &Observation) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = super::step_hash::StepHasher::default();
+    o.sensor.hash(&mut h);
+    o.body.hash(&mut h);
+    for (k, v) in &o.props {
+        k.hash(&mut h);
+        v.hash(&mut h);
+    }
+    h.finish()
+}
+
+/// [`content_hash`] of the observation a pattern without variables stands for; `None` if it
+/// has a variable.
+fn concrete_hash(p: &Pattern) -> Option<u64> {
+    use std::hash::{Hash, Hasher};
+    let mut h = super::step_hash::StepHasher::default();
+    p.sensor.hash(&mut h);
+    p.body.hash(&mut h);
+    for (k, t) in &p.props {
+        let Term::Val(v) = t else { return None };
+        k.hash(&mut h);
+        v.hash(&mut h);
+    }
+    Some(h.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (the test needs no crate).
+    struct Lcg(u64);
+    impl Lcg {
+        fn below(&mut self, n: u64) -> u64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 33) % n
+        }
+    }
+
+    fn observation(r: &mut Lcg) -> Observation {
+        let sensor = ["visual", "touch"][r.below(2) as usize];
+        let mut props: BTreeMap<Name, Value> = BTreeMap::new();
+        props.insert("x".into(), Value::Int(r.below(4) as i64));
+        props.insert(
+            "colour".into(),
+            Value::Sym(["red", "blue"][r.below(2) as usize].into()),
+        );
+        // Some observations of a sensor have one property more, so that the sensor's names
+        // differ and the content lookup must not be used for it.
+        if r.below(6) == 0 {
+            props.insert("y".into(), Value::Int(r.below(3) as i64));
+        }
+        Observation {
+            sensor: sensor.into(),
+            body: r.below(8) == 0,
+            props,
+        }
+    }
+
+    fn pattern(r: &mut Lcg, ws: &[Observation]) -> Pattern {
+        let mut p = match ws.get(r.below(ws.len() as u64 + 1) as usize) {
+            Some(o) => Pattern::of(o),
+            None => Pattern::of(&observation(r)),
+        };
+        match r.below(5) {
+            0 => {
+                p.props.remove("colour");
+            }
+            1 => {
+                p.props
+                    .insert("x".into(), Term::Val(Value::Int(r.below(5) as i64)));
+            }
+            2 => {
+                p.props.insert(
+                    "x".into(),
+                    Term::Var {
+                        var: "v".into(),
+                        offset: 0,
+                    },
+                );
+            }
+            _ => {}
+        }
+        p
+    }
+
+    /// The index of an assignment (the content lookup among it) gives every class exactly the
+    /// observations `admits` gives it when all are scanned, for many patterns (more than
+    /// `SCAN_CLASSES` classes), with and without a tolerance, with and without a binding.
+    #[test]
+    fn indexed_candidates_are_the_scanned_ones() {
+        let spec = BodySpec::default();
+        let matchers = [Matcher::default(), Matcher::new(&spec, 0.3)];
+        let mut r = Lcg(7);
+        let mut looked_up = 0;
+        for _ in 0..400 {
+            let ws: Vec<Observation> = (0..9 + r.below(20)).map(|_| observation(&mut r)).collect();
+            let pats: Vec<Pattern> = (0..9 + r.below(20)).map(|_| pattern(&mut r, &ws)).collect();
+            let bound = Binding(BTreeMap::from([("v".to_string(), Value::Int(1))]));
+            for m in &matchers {
+                for b in [Binding::default(), bound.clone()] {
+                    let a = Assignment::new(m, &pats, &ws, &b);
+                    for (c, cands) in a.cands.iter().enumerate() {
+                        let rep = a.class.iter().position(|&k| k == c).map(|i| &pats[i]);
+                        let rep = rep.expect("every class has a pattern");
+                        let scanned: Vec<usize> = (0..ws.len())
+                            .filter(|&i| m.admits(rep, &ws[i], &b))
+                            .collect();
+                        assert_eq!(cands, &scanned, "pattern {rep:?}");
+                        looked_up += usize::from(!m.tolerant() && concrete_hash(rep).is_some());
+                    }
+                }
+            }
+        }
+        assert!(
+            looked_up > 1000,
+            "the content lookup was tried {looked_up} times"
+        );
     }
 }
