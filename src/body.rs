@@ -298,6 +298,15 @@ impl Observation {
     pub fn get(&self, prop: &str) -> Option<&Value> {
         self.props.get(prop)
     }
+
+    /// How many of this observation's property values `other` has too: which observation
+    /// of a sensor is "the same thing" before and after an action, or under a prediction.
+    pub fn shared_values(&self, other: &Observation) -> usize {
+        self.props
+            .iter()
+            .filter(|(k, v)| other.props.get(*k) == Some(*v))
+            .count()
+    }
 }
 
 impl fmt::Display for Observation {

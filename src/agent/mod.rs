@@ -1629,16 +1629,10 @@ fn effects(vanished: &[&Observation], appeared: &[&Observation]) -> Vec<Pattern>
     appeared
         .iter()
         .filter_map(|a| {
-            let shared = |v: &Observation| {
-                a.props
-                    .iter()
-                    .filter(|(k, x)| v.props.get(*k) == Some(*x))
-                    .count()
-            };
             let was = vanished
                 .iter()
                 .filter(|v| v.sensor == a.sensor && v.body == a.body)
-                .max_by_key(|v| shared(v));
+                .max_by_key(|v| a.shared_values(v));
             let mut p = Pattern::of(a);
             if let Some(was) = was {
                 p.props.retain(|k, _| was.props.get(k) != a.props.get(k));

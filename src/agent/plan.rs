@@ -380,17 +380,11 @@ pub(super) fn write_prediction(
         added: 0,
     };
     for p in post {
-        let shared = |o: &Observation| {
-            p.props
-                .iter()
-                .filter(|(k, v)| o.props.get(*k) == Some(*v))
-                .count()
-        };
         let target = state
             .iter()
             .enumerate()
             .filter(|(_, o)| o.sensor == p.sensor && o.body == p.body)
-            .max_by_key(|(_, o)| shared(o))
+            .max_by_key(|(_, o)| p.shared_values(o))
             .map(|(i, _)| i);
         match target {
             Some(i) => {
