@@ -2,16 +2,23 @@
 //! one run did and what it kept.
 
 use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
 
 /// Run `dps` with `args` (a `run` command) plus `--trace` and `--memory-out` into temporary
 /// files named after `name`; returns the step records and the saved memory.
+///
+/// Each call has its own files (a per-process counter in the name): two tests of one binary
+/// run in parallel threads and may ask for the same run, and sharing a trace file interleaved
+/// their lines.
 pub fn traced_run(args: &[&str], name: &str) -> (Vec<Value>, Value) {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("dps-traced-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
-    let trace = dir.join(format!("{name}.jsonl"));
-    let memory = dir.join(format!("{name}.memory.json"));
+    let trace = dir.join(format!("{name}-{call}.jsonl"));
+    let memory = dir.join(format!("{name}-{call}.memory.json"));
     let (t, m) = (trace.to_string_lossy(), memory.to_string_lossy());
     let out = Command::new(env!("CARGO_BIN_EXE_dps"))
         .args(args)
