@@ -6,10 +6,11 @@
 //! (`crate::world`) and the YARP hardware bodies (`crate::hardware`) both implement it, so the
 //! same agent plays in either without a change (the paper, sections 2 and 2.8.1).
 
-use std::collections::BTreeMap;
 use std::fmt;
 
 use serde::{Deserialize, Serialize};
+
+pub use crate::props::Props;
 
 /// A sensor, property or symbol name: shared, so that copying a perception (the agent copies
 /// whole-world states into every schema it learns) copies no string (issue 9). It compares,
@@ -291,7 +292,7 @@ pub struct Observation {
     #[serde(default)]
     pub body: bool,
     /// The properties, in a stable order so that identical perceptions compare equal.
-    pub props: BTreeMap<Name, Value>,
+    pub props: Props<Value>,
 }
 
 impl Observation {

@@ -6,6 +6,8 @@
 pub mod agent;
 // The contract between the agent and its body (simulator or robot).
 pub mod body;
+/// Small sorted maps of property names to values (perceptions and patterns).
+pub mod props;
 // The `dps` command line.
 pub mod cli;
 // Experiment stages: agent + body, producing step records.

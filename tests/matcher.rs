@@ -182,7 +182,7 @@ fn pattern() -> impl Strategy<Value = Pattern> {
         proptest::option::of(term()),
     )
         .prop_map(|(s, a, b, c)| {
-            let mut props = BTreeMap::new();
+            let mut props = dps::body::Props::new();
             for (k, t) in [("a", a), ("b", b), ("c", c)] {
                 if let Some(t) = t {
                     props.insert(k.into(), t);

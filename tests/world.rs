@@ -1,7 +1,5 @@
 //! The rules of stdlib/grid.dps give the paper's outcomes (section 2.3, CONTRACT.md).
 
-use std::collections::BTreeMap;
-
 use dps::body::{ActionCall, Body, Observation, Value};
 use dps::model::{StageOp, load, load_str};
 use dps::world::{World, parse_action};
@@ -38,7 +36,7 @@ fn of<'a>(obs: &'a [Observation], sensor: &str) -> Vec<&'a Observation> {
     obs.iter().filter(|o| o.sensor == sensor).collect()
 }
 
-fn props(pairs: &[(&str, Value)]) -> BTreeMap<dps::body::Name, Value> {
+fn props(pairs: &[(&str, Value)]) -> dps::body::Props<Value> {
     pairs
         .iter()
         .map(|(k, v)| (dps::body::Name::from(*k), v.clone()))

@@ -547,7 +547,7 @@ pub fn score_chain(
 
 #[cfg(test)]
 mod tests {
-    use std::collections::{BTreeMap, BTreeSet};
+    use std::collections::BTreeSet;
 
     use super::*;
     use crate::body::{BodySpec, PropRange, Value};
@@ -559,7 +559,7 @@ mod tests {
             props: props
                 .iter()
                 .map(|(k, v)| (k.to_string().into(), v.clone()))
-                .collect::<BTreeMap<_, _>>(),
+                .collect::<crate::body::Props<_>>(),
         }
     }
     fn sym(s: &str) -> Value {

@@ -208,7 +208,6 @@ impl Agent {
 
 #[cfg(test)]
 pub(super) mod tests {
-    use std::collections::BTreeMap;
 
     use proptest::prelude::*;
 
@@ -249,7 +248,7 @@ pub(super) mod tests {
             props: props
                 .iter()
                 .map(|(k, v)| (k.to_string().into(), v.clone()))
-                .collect::<BTreeMap<_, _>>(),
+                .collect::<crate::body::Props<_>>(),
         }
     }
 

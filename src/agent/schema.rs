@@ -11,7 +11,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use super::step_hash::StepMap;
-use crate::body::{ActionCall, BodySpec, Name, Observation, Value};
+use crate::body::{ActionCall, BodySpec, Name, Observation, Props, Value};
 
 /// A schema's stable id (`s7` is `SchemaId(7)`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -116,7 +116,7 @@ pub struct Pattern {
     pub sensor: Name,
     #[serde(default)]
     pub body: bool,
-    pub props: BTreeMap<Name, Term>,
+    pub props: Props<Term>,
 }
 
 impl Pattern {
@@ -139,14 +139,10 @@ impl Pattern {
 
     /// The observation this pattern stands for under a binding (`None` if a variable is unbound).
     pub fn instantiate(&self, b: &Binding) -> Option<Observation> {
-        let mut props = BTreeMap::new();
-        for (k, t) in &self.props {
-            props.insert(k.clone(), b.value(t)?);
-        }
         Some(Observation {
             sensor: self.sensor.clone(),
             body: self.body,
-            props,
+            props: self.props.try_map(|t| b.value(t))?,
         })
     }
 }
@@ -828,7 +824,7 @@ mod tests {
 
     fn observation(r: &mut Lcg) -> Observation {
         let sensor = ["visual", "touch"][r.below(2) as usize];
-        let mut props: BTreeMap<Name, Value> = BTreeMap::new();
+        let mut props: Props<Value> = Props::new();
         props.insert("x".into(), Value::Int(r.below(4) as i64));
         props.insert(
             "colour".into(),

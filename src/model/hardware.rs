@@ -109,7 +109,7 @@ impl ObservationMap {
     /// Turn the fields of one reply observation into an [`Observation`]; numeric fields are
     /// normalised, other fields are kept as symbols. Missing fields are left out.
     pub fn observe(&self, body: bool, reply: &BTreeMap<String, Value>) -> Observation {
-        let mut props = BTreeMap::new();
+        let mut props = crate::body::Props::new();
         for f in &self.fields {
             if let Some(v) = reply.get(&f.source) {
                 let v = match v.as_f64() {

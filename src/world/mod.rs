@@ -481,7 +481,7 @@ impl World {
     }
 
     fn observe(&mut self, sensor: &str, body: bool, fields: &[FieldDef], env: &Env) -> Observation {
-        let mut props = BTreeMap::new();
+        let mut props = body::Props::new();
         for f in fields {
             let Some(v) = self.eval(&f.value, env) else {
                 continue;

@@ -3,8 +3,6 @@
 //! proprioception, then emitted observations.
 #![allow(dead_code)]
 
-use std::collections::BTreeMap;
-
 use dps::agent::config::{AgentConfig, BootstrapSchema, ExcitationModel, Weights};
 use dps::body::{
     ActionCall, ActionSpec, Body, BodyError, BodySpec, Observation, ParamKind, ParamSpec,
@@ -171,7 +169,7 @@ impl Body for Grid {
     fn perceive(&mut self) -> Result<Vec<Observation>, BodyError> {
         let mut out = Vec::new();
         for o in self.objects.iter().filter(|o| o.present) {
-            let mut props = BTreeMap::new();
+            let mut props = dps::body::Props::new();
             props.insert("colour".into(), sym(&o.colour));
             props.insert("shape".into(), sym(&o.shape));
             props.insert("x".into(), Value::Int(o.x));
@@ -184,7 +182,7 @@ impl Body for Grid {
         }
         for (i, o) in self.objects.iter().enumerate() {
             if o.present && o.graspable && (o.x, o.y) == self.hand {
-                let mut props = BTreeMap::new();
+                let mut props = dps::body::Props::new();
                 props.insert("feel".into(), sym(&o.feel));
                 props.insert("holding".into(), Value::Bool(self.held == Some(i)));
                 out.push(Observation {
@@ -194,7 +192,7 @@ impl Body for Grid {
                 });
             }
         }
-        let mut props = BTreeMap::new();
+        let mut props = dps::body::Props::new();
         props.insert("x".into(), Value::Int(self.hand.0));
         props.insert("y".into(), Value::Int(self.hand.1));
         props.insert("grip".into(), Value::Float(self.grip));
@@ -254,7 +252,7 @@ impl Body for Grid {
                     .iter()
                     .position(|o| o.present && (o.x, o.y) == self.hand)
                 {
-                    let mut props = BTreeMap::new();
+                    let mut props = dps::body::Props::new();
                     props.insert("colour".into(), sym(&self.objects[i].colour));
                     props.insert("shape".into(), sym(&self.objects[i].shape));
                     self.emitted.push(Observation {
@@ -272,7 +270,7 @@ impl Body for Grid {
 
 /// The bootstrap reach to one cell of [`reach_bootstrap`] (a world with that one reach).
 pub fn reach_to(x: i64, y: i64) -> BootstrapSchema {
-    let mut props = BTreeMap::new();
+    let mut props = dps::body::Props::new();
     props.insert("x".into(), Value::Int(x));
     props.insert("y".into(), Value::Int(y));
     BootstrapSchema {

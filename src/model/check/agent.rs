@@ -484,7 +484,7 @@ impl Checker<'_> {
             }
             let mut post = Vec::new();
             for (sensor, body, fields) in &patterns {
-                let mut props = BTreeMap::new();
+                let mut props = crate::body::Props::new();
                 for (n, e, as_float) in fields {
                     let v = crate::world::eval_param_expr(e, env).map(|v| match v {
                         Val::Int(i) if *as_float => Val::Float(i as f64),
