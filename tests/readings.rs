@@ -207,3 +207,57 @@ fn own_focus_similarity_keeps_the_release_in_the_drop_chain() {
     assert!(drop > carry, "eq8_own: drop {drop} vs carry {carry}");
     assert!((sim - 1.0).abs() < 1e-9);
 }
+
+/// `paths: best` (Alg. 2 line 29): of the paths ending in the same schema only one is a
+/// candidate, so where the two readings first score a step differently, the chains `best`
+/// scores are some of those `all` scores, and the schemas are the same.
+#[test]
+fn best_paths_keep_one_chain_per_target() {
+    let steps = |paths: &str, name: &str| -> Vec<serde_json::Value> {
+        let set = format!("paths={paths}");
+        let text = trace(
+            &[
+                "run",
+                "scenarios/suite/exp2-four-toys.dps",
+                "--seed",
+                "10",
+                "--set",
+                set.as_str(),
+            ],
+            name,
+        );
+        text.lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .filter(|r| r["type"] == "step")
+            .collect()
+    };
+    let ids = |step: &serde_json::Value, kind: &str| -> std::collections::BTreeSet<String> {
+        step["candidates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["kind"] == kind)
+            .map(|c| c["id"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let all = steps("all", "paths-all.jsonl");
+    let best = steps("best", "paths-best.jsonl");
+    let (a, b) = all
+        .iter()
+        .zip(&best)
+        .find(|(a, b)| a["candidates"] != b["candidates"])
+        .expect("`best` leaves some path out");
+    assert_eq!(ids(a, "schema"), ids(b, "schema"));
+    let (ca, cb) = (ids(a, "chain"), ids(b, "chain"));
+    assert!(
+        !cb.is_empty(),
+        "a best path per target is still a candidate"
+    );
+    assert!(
+        cb.is_subset(&ca) && cb.len() < ca.len(),
+        "step {}: {} chains of {}",
+        a["step"],
+        cb.len(),
+        ca.len()
+    );
+}

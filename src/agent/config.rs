@@ -225,6 +225,36 @@ switch! {
         /// again through other schemas with the same actions is the same behaviour, not a new
         /// one (as `failure: actions` reads a failure).
         Actions = "actions",
+        /// Eq. 7's, and a chain that has never run is as fresh and as reliable as its stalest
+        /// member: its `recency · C_r · min_i S_r` is the least λ (eq. 7) of its members. A
+        /// never-run chain has no statistics of its own; its members' are what the agent knows
+        /// of it, so a new order of habituated schemas is not new behaviour.
+        Members = "members",
+        /// Eq. 7's, and a chain that has never run is as fresh as its freshest member: its
+        /// `T_last` is the earliest of its members' last runs (a member never run, 0: a chain
+        /// with a new schema in it is new, section 2.9), so a new order of schemas that all ran
+        /// lately is not new behaviour.
+        Freshest = "freshest",
+        /// As `actions`, for a chain that has never run only: it inherits `T_last` and `C_r`
+        /// from the chains run with its action sequence; a chain that ran keeps its own.
+        Inherit = "inherit",
+    }
+}
+
+switch! {
+    /// Alg. 1 line 8 and Alg. 2 line 29: which of the paths found to one target state are
+    /// candidates. Alg. 1 adds one chain per schema in memory, `findPath(WS, S.post)`, and
+    /// Alg. 2 returns "the chain with highest prob" of those it found.
+    PathChoice {
+        /// Every path is a candidate (Alg. 1 lines 28–41 score every chain).
+        All = "all",
+        /// Of the paths ending in the same schema, only the one with the highest mean λ of its
+        /// members (eq. 7 as `prob(S)`, which the paper leaves to Sheldon 2013; the most
+        /// excited of equals): a new order of the same habituated schemas is not another
+        /// candidate.
+        Best = "best",
+        /// As `best`, with the members' mean success rate `S_r` as `prob(S)`.
+        BestRate = "best_rate",
     }
 }
 
@@ -406,6 +436,8 @@ pub struct Readings {
     pub diff: Diff,
     #[serde(default = "default_bootstrap_links")]
     pub bootstrap_links: BootstrapLinks,
+    #[serde(default = "default_paths")]
+    pub paths: PathChoice,
 }
 
 /// A `--set`/`model { }` problem, in words.
@@ -442,6 +474,7 @@ impl Readings {
         success: Success::Post,
         diff: Diff::Both,
         bootstrap_links: BootstrapLinks::Graph,
+        paths: PathChoice::All,
     };
 
     /// The authors' implementation.
@@ -468,6 +501,7 @@ impl Readings {
         success: Success::Post,
         diff: Diff::Both,
         bootstrap_links: BootstrapLinks::Graph,
+        paths: PathChoice::All,
     };
 
     /// The default: the paper's equations with the readings chosen on the world suite.
@@ -487,7 +521,7 @@ impl Readings {
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 22] = [
+    pub const NAMES: [&'static str; 23] = [
         "similarity",
         "aim",
         "object_term",
@@ -510,6 +544,7 @@ impl Readings {
         "success",
         "diff",
         "bootstrap_links",
+        "paths",
     ];
 
     /// The values a switch takes (`sit_out` takes a whole number of steps).
@@ -537,6 +572,7 @@ impl Readings {
             "success" => Success::NAMES,
             "diff" => Diff::NAMES,
             "bootstrap_links" => BootstrapLinks::NAMES,
+            "paths" => PathChoice::NAMES,
             _ => return None,
         })
     }
@@ -566,6 +602,7 @@ impl Readings {
             "success" => self.success.name().into(),
             "diff" => self.diff.name().into(),
             "bootstrap_links" => self.bootstrap_links.name().into(),
+            "paths" => self.paths.name().into(),
             _ => return None,
         })
     }
@@ -652,6 +689,7 @@ impl Readings {
                 &mut self.bootstrap_links,
                 bad,
             ),
+            "paths" => pick(PathChoice::from_name(value), &mut self.paths, bad),
             _ => pick(Links::from_name(value), &mut self.links, bad),
         }
     }
@@ -683,6 +721,11 @@ fn default_diff() -> Diff {
 /// Before the switch existed, chains followed the graph's links only.
 fn default_bootstrap_links() -> BootstrapLinks {
     BootstrapLinks::Graph
+}
+
+/// Before the switch existed, every path was a candidate.
+fn default_paths() -> PathChoice {
+    PathChoice::All
 }
 
 fn default_chain_depth() -> ChainDepth {

@@ -478,7 +478,11 @@ fn missing_concrete(a: &[Pattern], b: &[Pattern]) -> usize {
 /// A chain's recency: eq. 7's form, or one that recovers with the steps since its last run.
 fn chain_recency(r: Recency, last_run: u64, now: u64) -> f64 {
     match r {
-        Recency::Eq7 | Recency::Actions => (-1.1 * ratio(last_run, now)).exp(),
+        Recency::Eq7
+        | Recency::Actions
+        | Recency::Members
+        | Recency::Freshest
+        | Recency::Inherit => (-1.1 * ratio(last_run, now)).exp(),
         Recency::Elapsed if last_run == 0 => 1.0,
         Recency::Elapsed => 1.0 - (-(now.saturating_sub(last_run) as f64) / 3.0).exp(),
     }
@@ -500,19 +504,33 @@ pub fn score_chain(
         ChainScore::Diff | ChainScore::Eq8 | ChainScore::Eq8Max | ChainScore::Eq8Own => {
             // Diff is "an excitation": the change, capped at 1, fading with the chain's own
             // recency as λ does (eq. 7); then times C_r (line 36).
-            let recency = chain_recency(r.recency, chain.last_run, ctx.now);
+            // `recency: freshest`: a chain never run last ran when its freshest member did.
+            let last_run = match r.recency {
+                Recency::Freshest if chain.activations == 0 => {
+                    members.iter().map(|m| m.last_run).min().unwrap_or(0)
+                }
+                _ => chain.last_run,
+            };
+            let recency = chain_recency(r.recency, last_run, ctx.now);
             let promise = (f64::from(st.diff(r.diff)) / (2.0 * len)).min(1.0);
-            let ex = promise * recency * chain.success_rate();
+            // `recency: members`: a chain never run is as fresh and reliable as its stalest
+            // member (the least λ of eq. 7), which already counts its least S_r.
+            let stalest = (r.recency == Recency::Members && chain.activations == 0)
+                .then(|| members.iter().map(|m| lambda(ctx, m)).fold(1.0, f64::min));
+            let ex = promise * stalest.unwrap_or(recency * chain.success_rate());
             if r.chain == ChainScore::Diff {
                 return Scores {
                     excitation: ex,
-                    lambda: recency * chain.success_rate(),
+                    lambda: stalest.unwrap_or(recency * chain.success_rate()),
                     ..Scores::default()
                 };
             }
             // On the schemas' scale a chain is only as reliable as its least reliable member:
             // a member that failed elsewhere fades every chain it is part of.
-            let weakest = members.iter().map(|m| m.success_rate()).fold(1.0, f64::min);
+            let weakest = match stalest {
+                Some(_) => 1.0,
+                None => members.iter().map(|m| m.success_rate()).fold(1.0, f64::min),
+            };
             let ex = ex * weakest;
             let (obj, similarity, novelty, habituation) = object.unwrap_or_default();
             Scores {
@@ -914,5 +932,86 @@ mod tests {
         close(first.excitation, 1.0);
         // Second: φ = 0.5 · 0.5 + 0.5 = 0.75 → 0.6 · 0.75 + 0.4 = 0.85
         close(second.excitation, 0.85);
+    }
+
+    #[test]
+    fn a_never_run_chain_of_habituated_members_is_not_fresh_under_members_and_freshest() {
+        // Two members that ran lately (steps 8 and 9 of 10), one of them failing half the time;
+        // a chain of them that has never run. `chain: eq8`, no object part: the ω4 term alone.
+        let a = obs("visual", &[("x", Value::Int(1))]);
+        let b = obs("visual", &[("x", Value::Int(2))]);
+        let mut s1 = mk(std::slice::from_ref(&a), std::slice::from_ref(&b));
+        let c = obs("visual", &[("x", Value::Int(3))]);
+        let mut s2 = mk(std::slice::from_ref(&b), std::slice::from_ref(&c));
+        (s1.activations, s1.successes, s1.last_run) = (2, 2, 8);
+        (s2.activations, s2.successes, s2.last_run) = (2, 1, 9);
+        let st = ChainStatics::of(&[&s1, &s2]);
+        let mem = Memory::default();
+        let m = Matcher::default();
+        let score = |recency: Recency, chain: &Chain| {
+            let readings = Readings {
+                chain: ChainScore::Eq8,
+                recency,
+                ..Readings::PAPER
+            };
+            let ctx = Ctx {
+                readings,
+                weights: Weights::default(),
+                memory: &mem,
+                matcher: &m,
+                ws: &[],
+                now: 10,
+                cache: StepCache::default(),
+            };
+            score_chain(&ctx, chain, &[&s1, &s2], st, None).excitation
+        };
+        // Diff(s1, s2): c is new, a is gone → 2; min(2 / (2 · 2), 1) = 0.5.
+        let promise = (f64::from(st.diff(Diff::Both)) / 4.0).min(1.0);
+        close(promise, 0.5);
+        let chain = never_run();
+        // eq7: never run, recency 1 and C_r 1: ω4 · promise · min S_r = 0.4 · promise · 0.5.
+        close(score(Recency::Eq7, &chain), 0.4 * promise * 0.5);
+        // members: the least λ, min(1 · e^(−0.88), 0.5 · e^(−0.99)) = 0.5 · e^(−0.99).
+        let stalest = 0.5 * (-1.1f64 * 9.0 / 10.0).exp();
+        close(score(Recency::Members, &chain), 0.4 * promise * stalest);
+        // freshest: T_last the earliest of the members' last runs (8), times min S_r.
+        let freshest = (-1.1f64 * 8.0 / 10.0).exp() * 0.5;
+        close(score(Recency::Freshest, &chain), 0.4 * promise * freshest);
+        assert!(score(Recency::Members, &chain) < score(Recency::Freshest, &chain));
+        assert!(score(Recency::Freshest, &chain) < score(Recency::Eq7, &chain));
+        // A member never run makes the chain new for `freshest` (section 2.9), not `members`.
+        let mut fresh = s2.clone();
+        (fresh.activations, fresh.successes, fresh.last_run) = (0, 0, 0);
+        let readings = Readings {
+            chain: ChainScore::Eq8,
+            recency: Recency::Freshest,
+            ..Readings::PAPER
+        };
+        let ctx = Ctx {
+            readings,
+            weights: Weights::default(),
+            memory: &mem,
+            matcher: &m,
+            ws: &[],
+            now: 10,
+            cache: StepCache::default(),
+        };
+        let st2 = ChainStatics::of(&[&s1, &fresh]);
+        let p2 = (f64::from(st2.diff(Diff::Both)) / 4.0).min(1.0);
+        close(
+            score_chain(&ctx, &chain, &[&s1, &fresh], st2, None).excitation,
+            0.4 * p2,
+        );
+        // A chain that ran is scored by its own statistics under all three.
+        let ran = Chain {
+            activations: 1,
+            successes: 1,
+            last_run: 5,
+            ..never_run()
+        };
+        let own = 0.4 * promise * (-1.1f64 * 5.0 / 10.0).exp() * 0.5;
+        for r in [Recency::Eq7, Recency::Members, Recency::Freshest] {
+            close(score(r, &ran), own);
+        }
     }
 }

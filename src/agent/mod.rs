@@ -33,7 +33,7 @@ use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind,
 pub use config::AgentConfig;
 use config::{
     Aim, BootstrapLinks, ChainDepth, ChainScore, Conditions, Failure, GeneralisedStats, Links,
-    Recency, Success, Ties,
+    PathChoice, Recency, Success, Ties,
 };
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
@@ -571,6 +571,11 @@ impl Agent {
             StepMap::default();
         // One buffer for every chain's members (a chain is scored from them, then dropped).
         let mut members: Vec<&Schema> = Vec::new();
+        // `paths: best`: per last member, the slot of its best path so far and that path's
+        // prob (Alg. 2 line 29); the chains are appended in the order their slots were opened.
+        let paths = self.config.readings.paths;
+        let mut best: StepMap<SchemaId, (usize, f64)> = StepMap::default();
+        let mut kept: Vec<Scored> = Vec::new();
         for (cid, statics) in chain_ids {
             let c = self.memory.chain(cid);
             let Some(&last) = c.members.last() else {
@@ -602,7 +607,8 @@ impl Agent {
                 )
             });
             // `recency: actions`: the chain's recency and C_r are its action sequence's.
-            let pooled = (self.config.readings.recency == Recency::Actions)
+            let pooled = (self.config.readings.recency == Recency::Actions
+                || (self.config.readings.recency == Recency::Inherit && c.activations == 0))
                 .then(|| {
                     let key: Vec<ActionTemplate> =
                         members.iter().map(|m| m.action.clone()).collect();
@@ -616,15 +622,41 @@ impl Agent {
                 .flatten();
             let c = pooled.as_ref().unwrap_or(c);
             let scores = excitation::score_chain(&ctx, c, &members, statics, object.flatten());
-            out.push(Scored {
+            let scored = Scored {
                 pick: Pick::Chain {
                     id: cid,
                     bound: None,
                 },
                 scores,
                 len: members.len(),
-            });
+            };
+            let prob = |p: &dyn Fn(&Schema) -> f64| {
+                members.iter().map(|m| p(m)).sum::<f64>() / members.len() as f64
+            };
+            let prob = match paths {
+                PathChoice::All => {
+                    out.push(scored);
+                    continue;
+                }
+                PathChoice::Best => prob(&|m| excitation::lambda(&ctx, m)),
+                PathChoice::BestRate => prob(&|m| m.success_rate()),
+            };
+            match best.get(&last).copied() {
+                None => {
+                    best.insert(last, (kept.len(), prob));
+                    kept.push(scored);
+                }
+                Some((slot, p)) => {
+                    let better = prob > p
+                        || (prob == p && scored.scores.excitation > kept[slot].scores.excitation);
+                    if better {
+                        best.insert(last, (slot, prob));
+                        kept[slot] = scored;
+                    }
+                }
+            }
         }
+        out.extend(kept);
         self.score_general_chains(&ctx, ws, &scene, general, &mut out);
         out
     }
@@ -1392,7 +1424,10 @@ impl Agent {
             .iter()
             .map(|m| self.memory.schema(*m).action.clone())
             .collect();
-        if self.config.readings.recency == Recency::Actions {
+        if matches!(
+            self.config.readings.recency,
+            Recency::Actions | Recency::Inherit
+        ) {
             let e = self.ran_actions.entry(key.clone()).or_insert((0, 0, 0));
             e.0 = e.0.max(now);
             e.1 += u32::from(ok);
