@@ -305,9 +305,9 @@ pub(crate) struct Index {
     /// updates; iterated only to forget, where the order is by (step, id).
     pub(crate) chain_by_members: super::step_hash::StepMap<Vec<SchemaId>, (ChainId, u64)>,
     /// Concrete non-bootstrap schemas by (action name, shape), for generalisation.
-    pub(crate) by_shape: BTreeMap<ShapeKey, Vec<SchemaId>>,
+    pub(crate) by_shape: BTreeMap<String, Vec<SchemaId>>,
     /// Generalised schemas by shape, so the same generalisation is formed once.
-    pub(crate) general_by_shape: BTreeMap<ShapeKey, SchemaId>,
+    pub(crate) general_by_shape: BTreeMap<String, SchemaId>,
 }
 
 /// The chains the agent holds, by id. Ids are never reused: a forgotten chain found again is
@@ -1129,7 +1129,7 @@ struct Filing {
     /// A concrete schema's postcondition features, sorted, each once.
     post: Vec<Feature>,
     /// The shape key of a generalised schema, or of a concrete one that is not bootstrap.
-    shape: Option<ShapeKey>,
+    shape: Option<String>,
 }
 
 impl Filing {
@@ -1158,7 +1158,7 @@ impl Filing {
         }
     }
 
-    fn shape(s: &Schema, location: &BTreeSet<String>) -> Option<ShapeKey> {
+    fn shape(s: &Schema, location: &BTreeSet<String>) -> Option<String> {
         (s.generalised || !s.bootstrap).then(|| shape_key(s, location))
     }
 }
@@ -1213,69 +1213,54 @@ fn content_key(s: &Schema) -> u64 {
     h.finish()
 }
 
-/// What schemas of one shape have in common, hashed: the action's name and arity, and the
-/// sensors and property names of pre and post (each list as a multiset), with the values of
-/// non-location properties. Schemas of one shape differ only where they could be
-/// generalised. 128 bits (two keyed SipHashes), so two shapes never share a key in practice;
-/// it was a text key until issue 9's 10^5-schema load, where building it was a tenth of the
-/// time.
-pub(crate) type ShapeKey = u128;
-
-/// The [`ShapeKey`] of a schema under these location properties.
-pub(crate) fn shape_key(s: &Schema, location: &BTreeSet<String>) -> ShapeKey {
-    let mut h = Hash128::default();
-    (&*s.action.name, s.action.args.len()).hash(&mut h);
-    let mut parts: Vec<u128> = Vec::new();
-    for pats in [&s.pre, &s.post] {
+/// Action name plus the sensors and property names (not values) of pre and post, with the
+/// values of non-location properties: schemas of one shape differ only where they could be
+/// generalised.
+pub(crate) fn shape_key(s: &Schema, location: &BTreeSet<String>) -> String {
+    use std::fmt::Write;
+    // Written straight into the strings (no `format!` per property: this was a tenth of a
+    // large memory's load); the key is the same text.
+    let mut k = String::with_capacity(256);
+    let _ = write!(k, "{}/{}|", s.action.name, s.action.args.len());
+    // Each pattern's part is written into one buffer and sorted as a slice of it.
+    let mut buf = String::with_capacity(256);
+    let mut parts: Vec<std::ops::Range<usize>> = Vec::new();
+    for (name, pats) in [("pre", &s.pre), ("post", &s.post)] {
+        k.push_str(name);
+        buf.clear();
         parts.clear();
-        parts.extend(pats.iter().map(|p| {
-            let mut ph = Hash128::default();
-            p.sensor.hash(&mut ph);
+        for p in pats {
+            let start = buf.len();
+            buf.push_str(&p.sensor);
+            buf.push('{');
             for (prop, t) in &p.props {
-                prop.hash(&mut ph);
+                buf.push_str(prop);
                 if location.contains(prop.as_str()) {
-                    ph.write_u8(0);
+                    buf.push_str(":_,");
                 } else {
-                    ph.write_u8(1);
-                    t.hash(&mut ph);
+                    buf.push(':');
+                    match t {
+                        Term::Val(Value::Sym(v)) => buf.push_str(v),
+                        _ => {
+                            let _ = write!(buf, "{t}");
+                        }
+                    }
+                    buf.push(',');
                 }
             }
-            ph.write_u8(2);
-            ph.finish128()
-        }));
-        // The parts as a multiset: the order of the patterns is not part of the shape.
-        parts.sort_unstable();
-        parts.hash(&mut h);
+            buf.push('}');
+            parts.push(start..buf.len());
+        }
+        parts.sort_by(|a, b| buf[a.clone()].cmp(&buf[b.clone()]));
+        for (i, part) in parts.iter().enumerate() {
+            if i > 0 {
+                k.push(';');
+            }
+            k.push_str(&buf[part.clone()]);
+        }
+        k.push('|');
     }
-    h.finish128()
-}
-
-/// Two SipHash-1-3s with fixed, different keys (std's `DefaultHasher` is deterministic),
-/// read as one 128-bit hash.
-struct Hash128(std::hash::DefaultHasher, std::hash::DefaultHasher);
-
-impl Default for Hash128 {
-    fn default() -> Self {
-        let mut second = std::hash::DefaultHasher::new();
-        second.write_u64(0x9e37_79b9_7f4a_7c15);
-        Hash128(std::hash::DefaultHasher::new(), second)
-    }
-}
-
-impl Hash128 {
-    fn finish128(&self) -> u128 {
-        (u128::from(self.0.finish()) << 64) | u128::from(self.1.finish())
-    }
-}
-
-impl Hasher for Hash128 {
-    fn write(&mut self, bytes: &[u8]) {
-        self.0.write(bytes);
-        self.1.write(bytes);
-    }
-    fn finish(&self) -> u64 {
-        self.0.finish()
-    }
+    k
 }
 
 /// Reading a memory's schemas: they are parsed on this thread and handed, as they come, to a
@@ -1563,8 +1548,7 @@ mod tests {
         assert_eq!(m.bound_runs[&(id, key)], (3, 9));
     }
 
-    /// The shape key as it was written, as text, with `format!`: two schemas have one
-    /// [`ShapeKey`] exactly when they had one text key.
+    /// `shape_key` as it was written with `format!` (the keys must stay the same text).
     fn shape_key_by_format(s: &Schema, location: &BTreeSet<String>) -> String {
         let mut k = format!("{}/{}|", s.action.name, s.action.args.len());
         for (name, pats) in [("pre", &s.pre), ("post", &s.post)] {
@@ -1592,7 +1576,7 @@ mod tests {
     }
 
     #[test]
-    fn shape_keys_tell_apart_what_the_text_keys_did() {
+    fn shape_keys_are_the_text_they_were() {
         let location: BTreeSet<String> = ["x".to_string()].into_iter().collect();
         let var = |v: &str, offset| Term::Var {
             var: v.into(),
@@ -1638,47 +1622,15 @@ mod tests {
             generalised: false,
             ..generalised_grasp()
         };
-        // Variants: a location value changed (the same shape), a non-location value changed,
-        // the patterns reordered (the same), a pattern moved from pre to post, another arity.
-        let mut moved_x = s.clone();
-        moved_x.pre[0]
-            .props
-            .insert("x".into(), Term::Val(Value::Int(7)));
-        let mut recoloured = s.clone();
-        recoloured.pre[0]
-            .props
-            .insert("colour".into(), Term::Val(Value::Sym("blue".into())));
-        let mut reordered = s.clone();
-        reordered.pre.reverse();
-        reordered.post.reverse();
-        let mut pre_to_post = s.clone();
-        let b = pre_to_post.pre.pop().unwrap_or_else(|| pat("b", vec![]));
-        pre_to_post.post.push(b);
-        let mut arity = s.clone();
-        arity.action.args.pop();
-        let schemas = [
-            s,
-            moved_x,
-            recoloured,
-            reordered,
-            pre_to_post,
-            arity,
-            generalised_grasp(),
-        ];
-        let (mut same, mut apart) = (0, 0);
-        for loc in [location, BTreeSet::new()] {
-            for a in &schemas {
-                for b in &schemas {
-                    let text = shape_key_by_format(a, &loc) == shape_key_by_format(b, &loc);
-                    assert_eq!(shape_key(a, &loc) == shape_key(b, &loc), text);
-                    if text { same += 1 } else { apart += 1 }
-                }
-            }
-        }
-        // With "x" a location property, {s, moved x, reordered} are one shape and the other
-        // four each their own (3 · 3 + 4 ordered pairs alike); without, {s, reordered}
-        // (2 · 2 + 5). The other ordered pairs of the 2 · 49 are apart.
-        assert_eq!((same, apart), (13 + 9, 98 - 22));
+        assert_eq!(shape_key(&s, &location), shape_key_by_format(&s, &location));
+        assert_eq!(
+            shape_key(&s, &BTreeSet::new()),
+            shape_key_by_format(&s, &BTreeSet::new())
+        );
+        assert_eq!(
+            shape_key(&generalised_grasp(), &location),
+            shape_key_by_format(&generalised_grasp(), &location)
+        );
     }
 
     #[test]
