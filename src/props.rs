@@ -140,17 +140,6 @@ impl<V> DoubleEndedIterator for Iter<'_, V> {
 
 impl<V> ExactSizeIterator for Iter<'_, V> {}
 
-impl<V, Q: Ord + ?Sized> std::ops::Index<&Q> for Props<V>
-where
-    Name: Borrow<Q>,
-{
-    type Output = V;
-    /// Panics if `key` is not there, as `BTreeMap`'s index does.
-    fn index(&self, key: &Q) -> &V {
-        self.get(key).expect("a property the map has")
-    }
-}
-
 impl<'a, V> IntoIterator for &'a Props<V> {
     type Item = (&'a Name, &'a V);
     type IntoIter = Iter<'a, V>;

@@ -597,7 +597,10 @@ sensor pair for object o, object p at o.at, o.colour == red, not p.held, no obje
         let obs = w.perceive().unwrap_or_else(|e| panic!("{e}"));
         of(&obs, "pair")
             .iter()
-            .map(|o| (o.props["a"].to_string(), o.props["b"].to_string()))
+            .map(|o| {
+                let text = |k: &str| o.get(k).map(ToString::to_string).unwrap_or_default();
+                (text("a"), text("b"))
+            })
             .collect()
     };
     let want = |v: &[(&str, &str)]| -> Vec<(String, String)> {

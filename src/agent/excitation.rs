@@ -948,7 +948,8 @@ mod tests {
         let st = ChainStatics::of(&[&s1, &s2]);
         let mem = Memory::default();
         let m = Matcher::default();
-        let score = |recency: Recency, chain: &Chain| {
+        // The chain's excitation of `members` under a recency reading.
+        let score_of = |recency: Recency, chain: &Chain, members: &[&Schema]| {
             let readings = Readings {
                 chain: ChainScore::Eq8,
                 recency,
@@ -963,8 +964,9 @@ mod tests {
                 now: 10,
                 cache: StepCache::default(),
             };
-            score_chain(&ctx, chain, &[&s1, &s2], st, None).excitation
+            score_chain(&ctx, chain, members, ChainStatics::of(members), None).excitation
         };
+        let score = |recency: Recency, chain: &Chain| score_of(recency, chain, &[&s1, &s2]);
         // Diff(s1, s2): c is new, a is gone → 2; min(2 / (2 · 2), 1) = 0.5.
         let promise = (f64::from(st.diff(Diff::Both)) / 4.0).min(1.0);
         close(promise, 0.5);
@@ -982,24 +984,10 @@ mod tests {
         // A member never run makes the chain new for `freshest` (section 2.9), not `members`.
         let mut fresh = s2.clone();
         (fresh.activations, fresh.successes, fresh.last_run) = (0, 0, 0);
-        let readings = Readings {
-            chain: ChainScore::Eq8,
-            recency: Recency::Freshest,
-            ..Readings::PAPER
-        };
-        let ctx = Ctx {
-            readings,
-            weights: Weights::default(),
-            memory: &mem,
-            matcher: &m,
-            ws: &[],
-            now: 10,
-            cache: StepCache::default(),
-        };
         let st2 = ChainStatics::of(&[&s1, &fresh]);
         let p2 = (f64::from(st2.diff(Diff::Both)) / 4.0).min(1.0);
         close(
-            score_chain(&ctx, &chain, &[&s1, &fresh], st2, None).excitation,
+            score_of(Recency::Freshest, &chain, &[&s1, &fresh]),
             0.4 * p2,
         );
         // A chain that ran is scored by its own statistics under all three.

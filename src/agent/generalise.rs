@@ -122,7 +122,12 @@ fn build(mem: &Memory, members: &[SchemaId]) -> Option<Schema> {
                 } else {
                     Slot::Post(pi, prop.clone())
                 };
-                let vals: Vec<&Term> = conds.iter().map(|c| &c[pi].props[prop]).collect();
+                // Schemas of one shape have the same properties; a member without this one
+                // (a hand-edited memory) is nothing to generalise, not a panic.
+                let vals: Vec<&Term> = conds
+                    .iter()
+                    .map(|c| c.get(pi).and_then(|q| q.props.get(prop)))
+                    .collect::<Option<_>>()?;
                 if vals.iter().all(|v| *v == vals[0]) {
                     fixed.insert(slot, vals[0].clone());
                 } else {
