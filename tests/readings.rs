@@ -261,3 +261,83 @@ fn best_paths_keep_one_chain_per_target() {
         ca.len()
     );
 }
+
+/// The trace of the suite's crate-pushing world, seed 1, with one reading set.
+fn push_crate(set: &str, name: &str) -> String {
+    trace(
+        &[
+            "run",
+            "scenarios/suite/push-crate.dps",
+            "--seed",
+            "1",
+            "--set",
+            set,
+        ],
+        name,
+    )
+}
+
+/// The play steps of a trace with their candidates, up to (not including) the first step that
+/// executed `until` (an action, alone or in a chain).
+fn steps_before(text: &str, until: &str) -> Vec<serde_json::Value> {
+    text.lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|r| r["type"] == "step" && r["stage"] == "play")
+        .take_while(|r| {
+            !r["actions"]
+                .as_array()
+                .is_some_and(|a| a.iter().any(|x| x == until))
+        })
+        .collect()
+}
+
+/// `(novelty, habituation)` of every schema candidate with exactly these actions.
+fn terms_of(steps: &[serde_json::Value], action: &str) -> Vec<(f64, f64)> {
+    steps
+        .iter()
+        .flat_map(|r| r["candidates"].as_array().cloned().unwrap_or_default())
+        .filter(|c| c["kind"] == "schema" && c["actions"] == serde_json::json!([action]))
+        .map(|c| {
+            (
+                c["novelty"].as_f64().unwrap(),
+                c["habituation"].as_f64().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// `pair_action: choices` (eqs. 2–5): a push's direction is part of the action of an
+/// object–action pair, so until the agent first pushes left, pushing left is new (novelty 1,
+/// no habituation) whatever it pushed before; with `name`, the pushes right and down it did
+/// first habituate it.
+#[test]
+fn a_new_direction_is_a_new_action_with_choices() {
+    let untried = |value: &str, name: &str| -> Vec<(f64, f64)> {
+        let text = push_crate(&format!("pair_action={value}"), name);
+        terms_of(&steps_before(&text, "push left"), "push left")
+    };
+    let choices = untried("choices", "pair-choices.jsonl");
+    assert!(!choices.is_empty());
+    assert!(
+        choices.iter().all(|&(n, h)| n == 1.0 && h == 0.0),
+        "{choices:?}"
+    );
+    let name = untried("name", "pair-name.jsonl");
+    assert!(name.iter().any(|&(n, h)| n < 1.0 && h > 0.0), "{name:?}");
+}
+
+/// `bootstrap_stats: bound` (eqs. 3–5): a bootstrap reach to the target mark, which nothing
+/// happens to (it is not touchable), habituates the mark as it runs; with `skip` the mark
+/// stays new for ever, since a bootstrap schema's focus is empty.
+#[test]
+fn bootstrap_runs_habituate_what_they_aim_at_when_bound() {
+    let reach_mark = |value: &str, name: &str| -> Vec<(f64, f64)> {
+        let text = push_crate(&format!("bootstrap_stats={value}"), name);
+        terms_of(&steps_before(&text, "no such action"), "reach 3 2")
+    };
+    let skip = reach_mark("skip", "boot-skip.jsonl");
+    assert!(skip.len() > 20);
+    assert!(skip.iter().all(|&(n, h)| n == 1.0 && h == 0.0), "{skip:?}");
+    let bound = reach_mark("bound", "boot-bound.jsonl");
+    assert!(bound.iter().any(|&(n, h)| n < 1.0 && h > 0.0), "{bound:?}");
+}

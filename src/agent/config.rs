@@ -172,6 +172,21 @@ switch! {
 }
 
 switch! {
+    /// The action of an object–action pair (`keys: pair`, `pair_kind`, `pair_body`): which of
+    /// a call's arguments make it another action for novelty and habituation (eqs. 2–5). The
+    /// paper's actions take only a place (reach x y); a world's own action may take a choice
+    /// (push left, push right).
+    PairAction {
+        /// The action's name alone: having pushed the crate right habituates pushing it left.
+        Name = "name",
+        /// The name with its symbolic and yes/no arguments (`push left`): a new direction is a
+        /// new action on a familiar object. Numeric arguments, the place an action is aimed at,
+        /// stay out: the object's own location already keys it.
+        Choices = "choices",
+    }
+}
+
+switch! {
     /// Eqs. 4–5: which executions habituate.
     Habituation {
         /// Eq. 4: schemas containing the perception that ran at least twice, mean `T_s / T_c`.
@@ -383,6 +398,20 @@ switch! {
 }
 
 switch! {
+    /// What a bootstrap schema's executions count in the statistics of eqs. 2–5. Its focus is
+    /// empty (it was given, not learned from an experience), so eq. 3's "schemas containing the
+    /// perception" never counts it: reaching an object that nothing happens to (a mark on the
+    /// floor, a hole) stays novel and unhabituated for ever.
+    BootstrapStats {
+        /// Only its own λ (eq. 7), as eq. 3 reads.
+        Skip = "skip",
+        /// Also the perceptions it acted on in each execution (what it was aimed at, what
+        /// appeared and vanished), as `generalised_stats: bound` counts a generalised schema's.
+        Bound = "bound",
+    }
+}
+
+switch! {
     /// How deep chains nest (the paper's future work, section 4: "chains of chains").
     ChainDepth {
         /// Chains of schemas (Alg. 2).
@@ -438,6 +467,10 @@ pub struct Readings {
     pub bootstrap_links: BootstrapLinks,
     #[serde(default = "default_paths")]
     pub paths: PathChoice,
+    #[serde(default = "default_pair_action")]
+    pub pair_action: PairAction,
+    #[serde(default = "default_bootstrap_stats")]
+    pub bootstrap_stats: BootstrapStats,
 }
 
 /// A `--set`/`model { }` problem, in words.
@@ -475,6 +508,8 @@ impl Readings {
         diff: Diff::Both,
         bootstrap_links: BootstrapLinks::Graph,
         paths: PathChoice::All,
+        pair_action: PairAction::Name,
+        bootstrap_stats: BootstrapStats::Skip,
     };
 
     /// The authors' implementation.
@@ -502,6 +537,8 @@ impl Readings {
         diff: Diff::Both,
         bootstrap_links: BootstrapLinks::Graph,
         paths: PathChoice::All,
+        pair_action: PairAction::Name,
+        bootstrap_stats: BootstrapStats::Skip,
     };
 
     /// The default: the paper's equations with the readings chosen on the world suite.
@@ -521,7 +558,7 @@ impl Readings {
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 23] = [
+    pub const NAMES: [&'static str; 25] = [
         "similarity",
         "aim",
         "object_term",
@@ -545,6 +582,8 @@ impl Readings {
         "diff",
         "bootstrap_links",
         "paths",
+        "pair_action",
+        "bootstrap_stats",
     ];
 
     /// The values a switch takes (`sit_out` takes a whole number of steps).
@@ -573,6 +612,8 @@ impl Readings {
             "diff" => Diff::NAMES,
             "bootstrap_links" => BootstrapLinks::NAMES,
             "paths" => PathChoice::NAMES,
+            "pair_action" => PairAction::NAMES,
+            "bootstrap_stats" => BootstrapStats::NAMES,
             _ => return None,
         })
     }
@@ -603,6 +644,8 @@ impl Readings {
             "diff" => self.diff.name().into(),
             "bootstrap_links" => self.bootstrap_links.name().into(),
             "paths" => self.paths.name().into(),
+            "pair_action" => self.pair_action.name().into(),
+            "bootstrap_stats" => self.bootstrap_stats.name().into(),
             _ => return None,
         })
     }
@@ -690,6 +733,12 @@ impl Readings {
                 bad,
             ),
             "paths" => pick(PathChoice::from_name(value), &mut self.paths, bad),
+            "pair_action" => pick(PairAction::from_name(value), &mut self.pair_action, bad),
+            "bootstrap_stats" => pick(
+                BootstrapStats::from_name(value),
+                &mut self.bootstrap_stats,
+                bad,
+            ),
             _ => pick(Links::from_name(value), &mut self.links, bad),
         }
     }
@@ -726,6 +775,16 @@ fn default_bootstrap_links() -> BootstrapLinks {
 /// Before the switch existed, every path was a candidate.
 fn default_paths() -> PathChoice {
     PathChoice::All
+}
+
+/// Before the switch existed, a pair's action was its name.
+fn default_pair_action() -> PairAction {
+    PairAction::Name
+}
+
+/// Before the switch existed, bootstrap schemas counted only in their own λ.
+fn default_bootstrap_stats() -> BootstrapStats {
+    BootstrapStats::Skip
 }
 
 fn default_chain_depth() -> ChainDepth {

@@ -324,6 +324,7 @@ pub(crate) fn object_part(
                 .collect()
         })
     };
+    let action = mem.pair_action(&s.action, binding);
     let (mut ss, mut sn, mut sh) = (0.0, 0.0, 0.0);
     let mut phis = Vec::with_capacity(objects.len());
     let sim_of = |rho: &Observation| {
@@ -349,7 +350,7 @@ pub(crate) fn object_part(
             Some(c) if objects.len() > 4 => *sims.entry(c).or_insert_with(|| sim_of(rho)),
             _ => sim_of(rho),
         };
-        let (nov, hab) = novelty_habituation(ctx, rho, &s.action.name);
+        let (nov, hab) = novelty_habituation(ctx, rho, &action);
         phis.push(w.similarity * sim + w.novelty * (nov - hab));
         ss += sim;
         sn += nov;

@@ -11,9 +11,11 @@ use std::hash::{Hash, Hasher};
 use petgraph::graph::{DiGraph, NodeIndex};
 use serde::{Deserialize, Serialize};
 
-use super::config::{Habituation, Keys, Links, Novelty, Readings};
+use super::config::{Habituation, Keys, Links, Novelty, PairAction, Readings};
 use super::excitation::ChainStatics;
-use super::schema::{Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term};
+use super::schema::{
+    ActionTemplate, Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term,
+};
 use super::step_hash::StepHasher as KeyHasher;
 use crate::body::{Name, Observation, Value};
 
@@ -884,6 +886,33 @@ impl Memory {
         self.chains.high_water = self.chains.high_water.max(limit);
     }
 
+    /// The action of an object–action pair as the `pair_action` reading names it: the
+    /// action's name, and under `choices` its symbolic and yes/no arguments after it
+    /// (`push left`). A variable the binding leaves open is left out.
+    pub(crate) fn pair_action<'a>(
+        &self,
+        action: &'a ActionTemplate,
+        binding: &Binding,
+    ) -> std::borrow::Cow<'a, str> {
+        let choice = |v: &Value| matches!(v, Value::Sym(_) | Value::Bool(_));
+        if self.readings.pair_action == PairAction::Name
+            || !action.args.iter().any(|t| match t {
+                Term::Val(v) => choice(v),
+                Term::Var { .. } => true,
+            })
+        {
+            return std::borrow::Cow::Borrowed(&action.name);
+        }
+        let mut label = action.name.clone();
+        for v in action.args.iter().filter_map(|t| binding.value(t)) {
+            if choice(&v) {
+                label.push(' ');
+                label.push_str(&v.to_string());
+            }
+        }
+        std::borrow::Cow::Owned(label)
+    }
+
     /// The keys an object perception is counted under for novelty and habituation (eqs. 2–5):
     /// `(numerator, denominator)` pairs, the numerator counting `C(O_s)` and habituation, the
     /// denominator `C(O_e)`. They differ only for `keys: pair`, whose perceptions are counted
@@ -1061,11 +1090,16 @@ impl Memory {
     /// `generalised_stats: bound`: a generalised schema ran at step `t` bound to these
     /// perceptions; habituate them as the concrete schema it stands for would have been (its
     /// runs and last run are counted per perception).
-    pub(crate) fn record_bound_run(&mut self, id: SchemaId, objects: &[Observation], t: u64) {
-        let action = self.schemas[id.0 as usize].action.name.clone();
+    pub(crate) fn record_bound_run(
+        &mut self,
+        id: SchemaId,
+        action: &str,
+        objects: &[Observation],
+        t: u64,
+    ) {
         let mut keys = BTreeSet::new();
         for o in objects.iter().filter(|o| !o.body) {
-            keys.extend(self.stat_keys(o, &action).into_iter().map(|(n, _)| n));
+            keys.extend(self.stat_keys(o, action).into_iter().map(|(n, _)| n));
         }
         let eq4 = self.readings.habituation == Habituation::Eq4;
         for k in keys {
@@ -1091,7 +1125,8 @@ impl Memory {
             return;
         }
         let acts = s.activations;
-        let action = s.action.name.as_str();
+        let action = self.pair_action(&s.action, &Binding::default());
+        let action = action.as_ref();
         let mut keys = BTreeSet::new();
         match self.readings.habituation {
             Habituation::Eq4 => {
@@ -1501,6 +1536,40 @@ mod tests {
         }
     }
 
+    /// `pair_action`: `name` keeps the action's name; `choices` adds its symbolic and yes/no
+    /// arguments (bound ones too) and never a number (a place the action aims at).
+    #[test]
+    fn pair_action_names_choices_not_places() {
+        use super::super::schema::ActionTemplate;
+        let t = |args: Vec<Term>| ActionTemplate {
+            name: "push".into(),
+            args,
+        };
+        let sym = |s: &str| Term::Val(Value::Sym(s.into()));
+        let mut m = Memory::default();
+        let b = Binding::default();
+        let left = t(vec![sym("left"), Term::Val(Value::Int(3))]);
+        assert_eq!(m.pair_action(&left, &b), "push");
+        m.readings.pair_action = PairAction::Choices;
+        assert_eq!(m.pair_action(&left, &b), "push left");
+        assert_eq!(
+            m.pair_action(&t(vec![Term::Val(Value::Bool(true)), sym("up")]), &b),
+            "push true up"
+        );
+        assert_eq!(
+            m.pair_action(&t(vec![Term::Val(Value::Int(1))]), &b),
+            "push"
+        );
+        let var = t(vec![Term::Var {
+            var: "d".into(),
+            offset: 0,
+        }]);
+        assert_eq!(m.pair_action(&var, &b), "push");
+        let mut bound = Binding::default();
+        bound.0.insert("d".into(), Value::Sym("down".into()));
+        assert_eq!(m.pair_action(&var, &bound), "push down");
+    }
+
     fn generalised_grasp() -> Schema {
         Schema {
             id: SchemaId(0),
@@ -1529,22 +1598,22 @@ mod tests {
         let id = m.add(generalised_grasp());
         let key = m.stat_keys(&cube(1), "grasp")[0].0.clone();
         // Eq. 4 counts a schema once it has run twice, with the time of its last run.
-        m.record_bound_run(id, &[cube(1)], 3);
+        m.record_bound_run(id, "grasp", &[cube(1)], 3);
         let st = m.stat(&key).cloned().unwrap_or_default();
         assert_eq!((st.hab_n, st.hab_sum), (0, 0));
-        m.record_bound_run(id, &[cube(1)], 5);
+        m.record_bound_run(id, "grasp", &[cube(1)], 5);
         let st = m.stat(&key).cloned().unwrap_or_default();
         assert_eq!((st.hab_n, st.hab_sum), (1, 5));
         // Bound elsewhere, it is a first run for that perception; here the last run moves.
-        m.record_bound_run(id, &[cube(2)], 6);
-        m.record_bound_run(id, &[cube(1)], 9);
+        m.record_bound_run(id, "grasp", &[cube(2)], 6);
+        m.record_bound_run(id, "grasp", &[cube(1)], 9);
         let st = m.stat(&key).cloned().unwrap_or_default();
         assert_eq!((st.hab_n, st.hab_sum), (1, 9));
         let other = m.stat_keys(&cube(2), "grasp")[0].0.clone();
         let st = m.stat(&other).cloned().unwrap_or_default();
         assert_eq!((st.hab_n, st.hab_sum), (0, 0));
         // Twice in one step counts once.
-        m.record_bound_run(id, &[cube(1)], 9);
+        m.record_bound_run(id, "grasp", &[cube(1)], 9);
         assert_eq!(m.bound_runs[&(id, key)], (3, 9));
     }
 

@@ -32,8 +32,8 @@ use serde::Serialize;
 use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
 pub use config::AgentConfig;
 use config::{
-    Aim, BootstrapLinks, ChainDepth, ChainScore, Conditions, Failure, GeneralisedStats, Links,
-    PathChoice, Recency, Success, Ties,
+    Aim, BootstrapLinks, BootstrapStats, ChainDepth, ChainScore, Conditions, Failure,
+    GeneralisedStats, Links, PathChoice, Recency, Success, Ties,
 };
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
@@ -1511,6 +1511,7 @@ impl Agent {
         });
         let changed = !appeared.is_empty() || !vanished.is_empty();
         let generalised = s.generalised;
+        let bootstrap = s.bootstrap;
         if success {
             self.memory.schema_mut(id).successes += 1;
         }
@@ -1532,13 +1533,21 @@ impl Agent {
         };
         // `generalised_stats: bound`: a generalised schema counts, for the perceptions it was
         // bound to here, as the concrete schema it stands for (its stored focus is not theirs).
-        if generalised && self.config.readings.generalised_stats == GeneralisedStats::Bound {
+        // `bootstrap_stats: bound`: so does a bootstrap schema (its focus is empty).
+        let readings = &self.config.readings;
+        if (generalised && readings.generalised_stats == GeneralisedStats::Bound)
+            || (bootstrap && readings.bootstrap_stats == BootstrapStats::Bound)
+        {
             let here: Vec<Observation> = focus_of(self)
                 .iter()
                 .filter_map(|p| p.instantiate(&Binding::default()))
                 .collect();
             featured.extend(here.iter().filter(|o| after_set.contains(o)).cloned());
-            self.memory.record_bound_run(id, &here, now);
+            let action = self
+                .memory
+                .pair_action(&ActionTemplate::of(call), &Binding::default())
+                .into_owned();
+            self.memory.record_bound_run(id, &action, &here, now);
         }
         let mut learned = Vec::new();
         if changed && (!success || unpredicted) {
@@ -1584,8 +1593,12 @@ impl Agent {
                 .cloned()
                 .collect()
         };
-        self.memory.count_featured(&featured, &call.name, now);
-        self.memory.count_confirmed(&confirmed, &call.name);
+        let action = self
+            .memory
+            .pair_action(&ActionTemplate::of(call), &Binding::default())
+            .into_owned();
+        self.memory.count_featured(&featured, &action, now);
+        self.memory.count_confirmed(&confirmed, &action);
         (success, learned)
     }
 }

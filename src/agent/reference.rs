@@ -386,7 +386,10 @@ pub(super) mod tests {
                 .iter()
                 .filter_map(|p| p.instantiate(&Default::default()))
                 .collect();
-            let action = agent.memory.schema(id).action.name.clone();
+            let action = agent
+                .memory
+                .pair_action(&agent.memory.schema(id).action, &Default::default())
+                .into_owned();
             agent.memory.count_featured(&post, &action, t);
             agent.memory.count_confirmed(&post, &action);
             time = t;
