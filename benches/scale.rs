@@ -12,6 +12,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
 use dps::agent::{Agent, Memory};
 use dps::body::{ActionCall, Body};
+use dps::experiment::memory_file;
 use dps::model::{self, Scenario, StageOp};
 use dps::world::World;
 
@@ -157,6 +158,19 @@ fn memory(c: &mut Criterion) {
             &m,
             |b, m| b.iter(|| serde_json::to_string(m).expect("saves")),
         );
+        // What `--memory-out` and `--memory-in` do: the memory file, fingerprint and all,
+        // pretty-printed.
+        let file = memory_file::to_json(&m, &no_fingerprint()).expect("saves");
+        group.bench_with_input(
+            BenchmarkId::new(format!("save file, {}", shape.name()), n),
+            &m,
+            |b, m| b.iter(|| memory_file::to_json(m, &no_fingerprint()).expect("saves")),
+        );
+        group.bench_with_input(
+            BenchmarkId::new(format!("load file, {}", shape.name()), n),
+            &file,
+            |b, file| b.iter_with_large_drop(|| memory_file::parse(file).expect("loads")),
+        );
     }
     group.finish();
     // RSS per schema, measured in a fresh process (this one's heap is full of freed pages): the
@@ -190,6 +204,15 @@ fn memory(c: &mut Criterion) {
     }
 }
 
+/// A fingerprint of nothing, for timing the memory file's envelope.
+fn no_fingerprint() -> memory_file::Fingerprint {
+    memory_file::Fingerprint {
+        actions: Vec::new(),
+        ranges: Vec::new(),
+        bootstrap: Vec::new(),
+    }
+}
+
 /// In the child process of the RSS measurement: load the memory file, report, exit.
 fn rss_child() {
     let Ok(path) = std::env::var("DPS_BENCH_RSS_FILE") else {
@@ -212,8 +235,13 @@ fn rss_child() {
     let m: Memory = serde_json::from_str(&text).expect("loads");
     let took = t.elapsed();
     let after = rss();
+    drop(m);
+    // And as `--memory-in` reads it: the memory file's envelope (version, fingerprint) too.
+    let t = Instant::now();
+    let m = memory_file::parse(&text).expect("loads").memory;
+    let as_file = t.elapsed();
     println!(
-        "RSS: {} schemas hold {:.1} MB, {:.0} bytes per schema; loaded in a fresh process in {took:.2?}",
+        "RSS: {} schemas hold {:.1} MB, {:.0} bytes per schema; loaded in a fresh process in {took:.2?} ({as_file:.2?} as a memory file, after the first load)",
         m.schemas().len(),
         (after - before) as f64 / 1e6,
         (after - before) as f64 / m.schemas().len() as f64

@@ -162,16 +162,20 @@ fn signature(a: &ActionSpec) -> String {
     format!("{}({})", a.name, params.join(", "))
 }
 
-/// The memory file's text: the memory's own JSON with the fingerprint added.
+/// The memory file's text: the memory's own JSON with the fingerprint added, written straight
+/// from the memory (a `serde_json::Value` of it first would hold the whole memory twice over:
+/// gigabytes for 10^5 schemas, issue 9).
 pub fn to_json(memory: &Memory, fingerprint: &Fingerprint) -> Result<String, serde_json::Error> {
-    let mut value = serde_json::to_value(memory)?;
-    if let serde_json::Value::Object(map) = &mut value {
-        map.insert(
-            FINGERPRINT_KEY.to_string(),
-            serde_json::to_value(fingerprint)?,
-        );
+    #[derive(Serialize)]
+    struct File<'a> {
+        #[serde(flatten)]
+        memory: &'a Memory,
+        fingerprint: &'a Fingerprint,
     }
-    let mut text = serde_json::to_string_pretty(&value)?;
+    let mut text = serde_json::to_string_pretty(&File {
+        memory,
+        fingerprint,
+    })?;
     text.push('\n');
     Ok(text)
 }
@@ -197,23 +201,38 @@ pub struct Loaded {
     pub fingerprint: Option<Fingerprint>,
 }
 
-/// Read a memory file's text: JSON, version 1, the fingerprint taken out before the memory is
-/// deserialised.
+/// Read a memory file's text: JSON, version 1, the fingerprint read apart from the memory.
+///
+/// Two passes over the text, neither building a `serde_json::Value` of it (which for 10^5
+/// schemas took longer than reading the memory and held gigabytes, issue 9): the first reads
+/// only `version` and the fingerprint (skipping the rest), so a file of another version is
+/// refused as such whatever else it holds; the second reads the memory itself (its own
+/// reader ignores the fingerprint).
 pub fn parse(text: &str) -> Result<Loaded, LoadError> {
+    /// The keys read before the memory.
+    #[derive(Deserialize)]
+    struct Head {
+        version: Option<serde_json::Value>,
+        fingerprint: Option<serde_json::Value>,
+    }
     let format = |e: serde_json::Error| LoadError::Format {
         reason: e.to_string(),
         line: e.line(),
         column: e.column(),
     };
-    let mut value: serde_json::Value = serde_json::from_str(text).map_err(format)?;
-    let Some(map) = value.as_object_mut() else {
-        return Err(LoadError::Format {
-            reason: "a memory is a JSON object".into(),
-            line: 1,
-            column: 1,
+    // (A struct is also read from a JSON array, field by field: only an object is a memory.)
+    if !text.trim_start().starts_with('{') {
+        return Err(match serde_json::from_str::<serde::de::IgnoredAny>(text) {
+            Err(e) => format(e),
+            Ok(_) => LoadError::Format {
+                reason: "a memory is a JSON object".into(),
+                line: 1,
+                column: 1,
+            },
         });
-    };
-    match map.get("version") {
+    }
+    let head: Head = serde_json::from_str(text).map_err(format)?;
+    match head.version {
         Some(v) if v.as_u64() == Some(MEMORY_VERSION) => {}
         Some(v) => {
             return Err(LoadError::Version {
@@ -228,7 +247,7 @@ pub fn parse(text: &str) -> Result<Loaded, LoadError> {
             });
         }
     }
-    let fingerprint = match map.remove(FINGERPRINT_KEY) {
+    let fingerprint = match head.fingerprint {
         Some(f) => Some(serde_json::from_value(f).map_err(|e| LoadError::Format {
             reason: format!("its `{FINGERPRINT_KEY}` is not one dps writes: {e}"),
             line: 1,
@@ -236,17 +255,7 @@ pub fn parse(text: &str) -> Result<Loaded, LoadError> {
         })?),
         None => None,
     };
-    let memory: Memory = serde_json::from_value(value).map_err(|e| {
-        // a `Value` has no positions: read the text again for where the shape goes wrong
-        match serde_json::from_str::<Memory>(text) {
-            Err(at) => format(at),
-            Ok(_) => LoadError::Format {
-                reason: e.to_string(),
-                line: 1,
-                column: 1,
-            },
-        }
-    })?;
+    let memory: Memory = serde_json::from_str(text).map_err(format)?;
     Ok(Loaded {
         memory,
         fingerprint,
@@ -384,5 +393,53 @@ mod tests {
         let back = parse(&text).unwrap();
         assert_eq!(back.fingerprint, Some(f));
         assert_eq!(back.memory.time(), 3);
+    }
+
+    /// A version other than 1 is refused as such even when the rest is of another shape
+    /// (the version is read before the memory), and a JSON value that is not an object is
+    /// said to be one.
+    #[test]
+    fn the_version_is_read_before_the_memory_and_a_memory_is_an_object() {
+        let v2 = r#"{"schemas": {"a new": "shape"}, "version": 2}"#;
+        assert_eq!(
+            parse(v2).unwrap_err(),
+            LoadError::Version { found: "2".into() }
+        );
+        for text in ["[1, 2]", "  3", "\"memory\""] {
+            match parse(text).unwrap_err() {
+                LoadError::Format { reason, .. } => {
+                    assert_eq!(reason, "a memory is a JSON object", "{text}")
+                }
+                other => panic!("{text}: {other:?}"),
+            }
+        }
+        match parse("{\"version\": 1,\n\"time\": ").unwrap_err() {
+            LoadError::Format { line, .. } => assert_eq!(line, 2),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// Written straight from the memory, the file holds exactly the JSON a `serde_json::Value`
+    /// of the memory with the fingerprint inserted held (as dps wrote it before), keys in the
+    /// memory's own order, and reads back to the same memory.
+    #[test]
+    fn the_file_is_the_memory_and_its_fingerprint() {
+        let body = r#"{"version": 1, "time": 3, "location_props": ["x"], "schemas": [{"id": 0, "action": {"name": "grasp", "args": []}, "pre": [], "post": [{"sensor": "touch", "body": false, "props": {"x": 1}}], "activations": 2, "successes": 1, "last_run": 3}], "chains": [], "stats": []}"#;
+        let m = parse(body).unwrap().memory;
+        let f = Fingerprint::new(&spec(4), &[]);
+        let text = to_json(&m, &f).unwrap();
+        let mut old = serde_json::to_value(&m).unwrap();
+        old.as_object_mut()
+            .unwrap()
+            .insert(FINGERPRINT_KEY.into(), serde_json::to_value(&f).unwrap());
+        let new: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(new, old);
+        assert!(text.starts_with("{\n  \"version\": 1,"), "{text}");
+        assert!(text.ends_with("}\n"));
+        let back = parse(&text).unwrap();
+        assert_eq!(
+            serde_json::to_value(&back.memory).unwrap(),
+            serde_json::to_value(&m).unwrap()
+        );
     }
 }
