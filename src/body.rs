@@ -105,23 +105,68 @@ impl fmt::Display for Name {
         fmt::Display::fmt(&*self.0, f)
     }
 }
+/// The names made on one thread: every one (so that a name perceived or read again is shared,
+/// not allocated again: a world of many objects reports the same few names for each), and in
+/// front of them a small direct-mapped cache of the last ones seen, looked up without hashing
+/// (reading a large memory interns about a hundred names a schema, issue 9).
+struct Interner {
+    recent: [Option<std::sync::Arc<str>>; RECENT],
+    all: std::collections::HashSet<std::sync::Arc<str>>,
+}
+
+/// Slots of [`Interner::recent`]: a power of two, well above the few dozen names a world has.
+const RECENT: usize = 64;
+
+impl Default for Interner {
+    fn default() -> Self {
+        Interner {
+            recent: std::array::from_fn(|_| None),
+            all: Default::default(),
+        }
+    }
+}
+
+impl Interner {
+    /// A slot for `s` from its length and three of its bytes (a collision only costs a miss).
+    fn slot(s: &[u8]) -> usize {
+        let (n, first, mid, last) = match s {
+            [] => (0, 0, 0, 0),
+            _ => (s.len(), s[0], s[s.len() / 2], s[s.len() - 1]),
+        };
+        (n.wrapping_mul(31)
+            ^ usize::from(first).wrapping_mul(7)
+            ^ usize::from(mid) << 3
+            ^ usize::from(last).wrapping_mul(13))
+            & (RECENT - 1)
+    }
+
+    fn intern(&mut self, s: &str) -> std::sync::Arc<str> {
+        let slot = Interner::slot(s.as_bytes());
+        if let Some(n) = &self.recent[slot]
+            && **n == *s
+        {
+            return n.clone();
+        }
+        let n = match self.all.get(s) {
+            Some(n) => n.clone(),
+            None => {
+                let n: std::sync::Arc<str> = s.into();
+                self.all.insert(n.clone());
+                n
+            }
+        };
+        self.recent[slot] = Some(n.clone());
+        n
+    }
+}
+
 thread_local! {
-    /// The names made on this thread, so that a name perceived or read again is shared, not
-    /// allocated again (a world of many objects reports the same few names for each).
-    static NAMES: std::cell::RefCell<std::collections::HashSet<std::sync::Arc<str>>> =
-        Default::default();
+    static NAMES: std::cell::RefCell<Interner> = Default::default();
 }
 
 impl From<&str> for Name {
     fn from(s: &str) -> Name {
-        NAMES.with_borrow_mut(|names| match names.get(s) {
-            Some(n) => Name(n.clone()),
-            None => {
-                let n: std::sync::Arc<str> = s.into();
-                names.insert(n.clone());
-                Name(n)
-            }
-        })
+        Name(NAMES.with_borrow_mut(|names| names.intern(s)))
     }
 }
 impl From<String> for Name {

@@ -206,6 +206,78 @@ impl From<MemoryData> for Memory {
     }
 }
 
+impl Memory {
+    /// A memory from its JSON text: what `serde_json::from_str` reads, the same memory, but a
+    /// large one's schemas are read on every core (issue 9: one thread read 10^5 schemas in
+    /// about a second). Where the text is not what dps writes (or has an error), it is read as
+    /// one, so errors say where they are exactly as `serde_json::from_str` does.
+    pub fn from_json(text: &str) -> serde_json::Result<Memory> {
+        match SplitJson::of(text).and_then(SplitJson::read) {
+            Some(m) => Ok(m),
+            None => serde_json::from_str(text),
+        }
+    }
+}
+
+/// A large memory's JSON text split for reading on every core: the ranges of its schemas
+/// (found by `json_split`) and the rest of the text, with the schema array emptied, which is
+/// small and can be read apart (`memory_file` reads its version and fingerprint from it).
+pub struct SplitJson<'a> {
+    text: &'a str,
+    schemas: Vec<std::ops::Range<usize>>,
+    /// The text with `"schemas": []`.
+    pub rest: String,
+}
+
+impl<'a> SplitJson<'a> {
+    /// `None` for a memory too small to be worth splitting, or a text `json_split` does not
+    /// expect (read it as one).
+    pub fn of(text: &'a str) -> Option<SplitJson<'a>> {
+        let (array, schemas) = super::json_split::array_of(text, "schemas")?;
+        if schemas.len() < load::SPLIT {
+            return None;
+        }
+        let mut rest = String::with_capacity(text.len() - array.len() + 2);
+        rest.push_str(&text[..array.start]);
+        rest.push_str("[]");
+        rest.push_str(&text[array.end..]);
+        Some(SplitJson {
+            text,
+            schemas,
+            rest,
+        })
+    }
+
+    /// The memory: the rest read here, each schema read (and its filing keys worked out) on
+    /// any core. `None` if any part is not what it should be (read the whole text as one for
+    /// the error and where it is).
+    pub fn read(self) -> Option<Memory> {
+        use rayon::prelude::*;
+        let mut d: MemoryData = serde_json::from_str(&self.rest).ok()?;
+        let (m, location, text) = (Matcher::default(), &d.location_props, self.text);
+        let read: Vec<Option<(Schema, Filing)>> = self
+            .schemas
+            .par_iter()
+            .map(|r| {
+                let s: Schema = serde_json::from_str(&text[r.clone()]).ok()?;
+                let f = Filing::of(&s, &m, location);
+                Some((s, f))
+            })
+            .collect();
+        let mut list = Vec::with_capacity(read.len());
+        let mut filings = Vec::with_capacity(read.len());
+        for (s, f) in read.into_iter().collect::<Option<Vec<_>>>()? {
+            list.push(s);
+            filings.push(f);
+        }
+        d.schemas = load::Schemas {
+            list,
+            filings: Some((filings, d.location_props.clone())),
+        };
+        Some(Memory::from(d))
+    }
+}
+
 /// The saved form is [`MemoryData`]'s, written from borrowed parts: serde's `into` would
 /// clone the whole memory, indexes included, to save it.
 impl Serialize for Memory {
@@ -1855,6 +1927,28 @@ mod tests {
         let via: Memory = serde_json::from_value(value)?;
         assert_eq!(index_parts(&via), index_parts(&read));
         assert_eq!(via.schemas(), read.schemas());
+        // Split into its schemas, read on every core (and the location properties late).
+        let split = SplitJson::of(&text)
+            .and_then(SplitJson::read)
+            .expect("split");
+        assert_eq!(split.schemas(), read.schemas());
+        assert_eq!(index_parts(&split), index_parts(&read));
+        assert_eq!(
+            serde_json::to_string(&split)?,
+            serde_json::to_string(&read)?
+        );
+        let late = SplitJson::of(&many_schemas(n, false, None))
+            .and_then(SplitJson::read)
+            .expect("split");
+        assert_eq!(index_parts(&late), index_parts(&read));
+        // A small memory is read as one.
+        assert!(SplitJson::of(&many_schemas(10, true, None)).is_none());
+        assert_eq!(
+            Memory::from_json(&many_schemas(10, true, None))?
+                .schemas()
+                .len(),
+            10
+        );
         Ok(())
     }
 
@@ -1869,6 +1963,10 @@ mod tests {
                 e.as_deref().is_some_and(|e| e.contains("invalid type")),
                 "schema {bad}: {e:?}"
             );
+            // Read on every core, the error is the one reading it as one gives, position too.
+            assert!(SplitJson::of(&text).and_then(SplitJson::read).is_none());
+            let split = Memory::from_json(&text).err().map(|e| e.to_string());
+            assert_eq!(split, e);
         }
     }
 }

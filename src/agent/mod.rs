@@ -15,6 +15,7 @@ pub mod excitation;
 mod generalise;
 pub mod graph;
 mod hierarchy;
+mod json_split;
 mod links;
 pub mod memory;
 pub mod plan;

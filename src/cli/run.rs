@@ -72,7 +72,11 @@ pub fn run(args: &RunArgs) -> CmdResult {
         Some(m) => Agent::with_memory(config, spec, m),
         None => Agent::new(config, spec),
     };
-    play(&scenario, &mut agent, &mut world, args)
+    let result = play(&scenario, &mut agent, &mut world, args);
+    // `dps` exits next, and everything is written: the memory is left to the operating system
+    // to free at once (freeing 10^5 schemas one allocation at a time takes a quarter second).
+    std::mem::forget(agent);
+    result
 }
 
 /// An output naming an input (or another output) is refused before anything is read or written.
@@ -292,19 +296,21 @@ fn human_line(r: &Record) -> String {
     }
 }
 
-/// What was learned and how each stage ended.
+/// What was learned and how each stage ended. Read off the memory itself: the schema graph
+/// (`Agent::graph`) writes out every condition and edge, a second for 10^5 schemas (issue 9).
 pub fn summary(agent: &Agent, ends: &[StageEnd]) -> String {
-    let g = agent.graph();
-    let learned = g.nodes.iter().filter(|n| !n.bootstrap).count();
-    let generalised = g.nodes.iter().filter(|n| n.generalised).count();
-    let motor = g.chains.iter().filter(|c| c.motor_program).count();
+    let m = agent.memory();
+    let schemas = m.schemas();
+    let learned = schemas.iter().filter(|s| !s.bootstrap).count();
+    let generalised = schemas.iter().filter(|s| s.generalised).count();
+    let motor = m.chains().iter().filter(|c| c.motor).count();
     let mut s = format!(
         "summary: {} schemas ({} bootstrap, {} learned, {} generalised), {} chains ({} motor programs)\n",
-        g.nodes.len(),
-        g.nodes.len() - learned,
+        schemas.len(),
+        schemas.len() - learned,
         learned,
         generalised,
-        g.chains.len(),
+        m.chains().len(),
         motor
     );
     for e in ends {
@@ -318,31 +324,21 @@ pub fn summary(agent: &Agent, ends: &[StageEnd]) -> String {
             }
         ));
     }
-    let action_of: std::collections::HashMap<&str, &str> = g
-        .nodes
-        .iter()
-        .map(|n| (n.id.as_str(), n.action.as_str()))
-        .collect();
-    for c in &g.chains {
-        if c.activations > 0 {
-            let actions: Vec<&str> = c
-                .members
-                .iter()
-                .filter_map(|m| action_of.get(m.as_str()).copied())
-                .collect();
-            s.push_str(&format!(
-                "  chain {} ({}): {}, {}/{} successes\n",
-                c.id,
-                if c.motor_program {
-                    "motor program"
-                } else {
-                    "reflex"
-                },
-                actions.join(" → "),
-                c.successes,
-                c.activations
-            ));
-        }
+    for c in m.chains().iter().filter(|c| c.activations > 0) {
+        let actions: Vec<String> = c
+            .members
+            .iter()
+            .filter_map(|id| schemas.get(id.0 as usize))
+            .map(|s| s.action.to_string())
+            .collect();
+        s.push_str(&format!(
+            "  chain {} ({}): {}, {}/{} successes\n",
+            c.id,
+            if c.motor { "motor program" } else { "reflex" },
+            actions.join(" → "),
+            c.successes,
+            c.activations
+        ));
     }
     s.trim_end().to_string()
 }

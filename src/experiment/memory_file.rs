@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::agent::Memory;
 use crate::agent::config::BootstrapSchema;
+use crate::agent::memory::SplitJson;
 use crate::agent::schema::Term;
 use crate::body::{ActionCall, ActionSpec, BodySpec, ParamKind, PropRange};
 
@@ -24,6 +25,11 @@ pub const FINGERPRINT_KEY: &str = "fingerprint";
 
 /// Memory files longer than this are refused unread (a long run's memory is tens of MB).
 pub const MAX_MEMORY_BYTES: u64 = 512 * 1024 * 1024;
+
+/// A memory of this many schemas or more is written on one line: indented, 10^5 schemas take
+/// 227 MB instead of 100, and writing and reading them takes half as long again (issue 9);
+/// smaller ones are indented, for reading.
+pub const ONE_LINE: usize = 4096;
 
 /// At most this many differences are listed in a mismatch diagnostic.
 const MAX_DIFFERENCES: usize = 10;
@@ -172,10 +178,15 @@ pub fn to_json(memory: &Memory, fingerprint: &Fingerprint) -> Result<String, ser
         memory: &'a Memory,
         fingerprint: &'a Fingerprint,
     }
-    let mut text = serde_json::to_string_pretty(&File {
+    let file = File {
         memory,
         fingerprint,
-    })?;
+    };
+    let mut text = if memory.schemas().len() >= ONE_LINE {
+        serde_json::to_string(&file)?
+    } else {
+        serde_json::to_string_pretty(&file)?
+    };
     text.push('\n');
     Ok(text)
 }
@@ -203,11 +214,11 @@ pub struct Loaded {
 
 /// Read a memory file's text: JSON, version 1, the fingerprint read apart from the memory.
 ///
-/// Two passes over the text, neither building a `serde_json::Value` of it (which for 10^5
-/// schemas took longer than reading the memory and held gigabytes, issue 9): the first reads
-/// only `version` and the fingerprint (skipping the rest), so a file of another version is
-/// refused as such whatever else it holds; the second reads the memory itself (its own
-/// reader ignores the fingerprint).
+/// Without a `serde_json::Value` of the text (which for 10^5 schemas took longer than reading
+/// the memory and held gigabytes, issue 9): `version` and the fingerprint are read first
+/// (skipping the rest), so a file of another version is refused as such whatever else it
+/// holds; then the memory itself (its own reader ignores the fingerprint). A large memory is
+/// split into its schemas first ([`SplitJson`]), so the first read skips only the small rest.
 pub fn parse(text: &str) -> Result<Loaded, LoadError> {
     /// The keys read before the memory.
     #[derive(Deserialize)]
@@ -231,7 +242,14 @@ pub fn parse(text: &str) -> Result<Loaded, LoadError> {
             },
         });
     }
-    let head: Head = serde_json::from_str(text).map_err(format)?;
+    // A large memory is split first, and its version and fingerprint read from the small
+    // rest (the schemas then read on every core); a small one is read in two passes.
+    let split = SplitJson::of(text);
+    let head: Head = match &split {
+        Some(s) => serde_json::from_str(&s.rest),
+        None => serde_json::from_str(text),
+    }
+    .map_err(format)?;
     match head.version {
         Some(v) if v.as_u64() == Some(MEMORY_VERSION) => {}
         Some(v) => {
@@ -255,7 +273,10 @@ pub fn parse(text: &str) -> Result<Loaded, LoadError> {
         })?),
         None => None,
     };
-    let memory: Memory = serde_json::from_str(text).map_err(format)?;
+    let memory = match split.and_then(SplitJson::read) {
+        Some(m) => m,
+        None => serde_json::from_str(text).map_err(format)?,
+    };
     Ok(Loaded {
         memory,
         fingerprint,
@@ -441,5 +462,36 @@ mod tests {
             serde_json::to_value(&back.memory).unwrap(),
             serde_json::to_value(&m).unwrap()
         );
+    }
+
+    /// A memory of [`ONE_LINE`] schemas or more is written on one line (read on every core
+    /// when it is read back, to the same memory); a smaller one indented.
+    #[test]
+    fn a_large_memory_is_one_line_and_reads_back_the_same() {
+        let schema = |i: usize| {
+            format!(
+                r#"{{"id": {i}, "action": {{"name": "reach", "args": [{x}, 0]}}, "pre": [{{"sensor": "visual", "props": {{"colour": "red", "x": {x}}}}}], "post": [{{"sensor": "hand", "body": true, "props": {{"x": {x}}}}}], "activations": 1, "successes": 1, "last_run": 2}}"#,
+                x = i % 97
+            )
+        };
+        let memory = |n: usize| {
+            let schemas: Vec<String> = (0..n).map(schema).collect();
+            let text = format!(
+                r#"{{"version": 1, "time": 3, "location_props": ["x"], "schemas": [{}], "chains": [], "stats": []}}"#,
+                schemas.join(", ")
+            );
+            parse(&text).unwrap().memory
+        };
+        let f = Fingerprint::new(&spec(4), &[]);
+        let large = memory(ONE_LINE);
+        let text = to_json(&large, &f).unwrap();
+        assert_eq!(text.lines().count(), 1);
+        let back = parse(&text).unwrap();
+        assert_eq!(back.fingerprint, Some(f.clone()));
+        assert_eq!(
+            serde_json::to_string(&back.memory).unwrap(),
+            serde_json::to_string(&large).unwrap()
+        );
+        assert!(to_json(&memory(3), &f).unwrap().lines().count() > 10);
     }
 }

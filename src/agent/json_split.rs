@@ -1,0 +1,180 @@
+//! Finding the elements of one top-level array in a JSON text without parsing them, so that a
+//! large memory's schemas can be read on every core (issue 9).
+//!
+//! The scan only has to find where things are, not to check them: what it finds is then read
+//! by serde_json, which checks every part (each element on its own, and the rest of the text
+//! with the array emptied). Anything the scan does not expect makes it give up, and the caller
+//! reads the text as one (the reader that also says where an error is).
+
+use std::ops::Range;
+
+/// The byte ranges of the elements of the array that is the value of the top-level key `key`
+/// of the JSON object `text`, and the byte range of the array itself (brackets included).
+/// `None` when `text` is not an object with such a key before any other odd thing (a key with
+/// escapes, a value that is not an array, a trailing comma, an unbalanced bracket).
+pub(crate) fn array_of(text: &str, key: &str) -> Option<(Range<usize>, Vec<Range<usize>>)> {
+    let b = text.as_bytes();
+    let mut i = skip_ws(b, 0);
+    if b.get(i) != Some(&b'{') {
+        return None;
+    }
+    i += 1;
+    loop {
+        // A key.
+        i = skip_ws(b, i);
+        if b.get(i) != Some(&b'"') {
+            return None;
+        }
+        let end = string_end(b, i)?;
+        let name = &b[i + 1..end - 1];
+        if name.contains(&b'\\') {
+            return None;
+        }
+        i = skip_ws(b, end);
+        if b.get(i) != Some(&b':') {
+            return None;
+        }
+        i = skip_ws(b, i + 1);
+        if name == key.as_bytes() {
+            return elements(b, i);
+        }
+        // Its value, skipped.
+        i = skip_ws(b, value_end(b, i)?);
+        match b.get(i) {
+            Some(b',') => i += 1,
+            _ => return None,
+        }
+    }
+}
+
+/// The array starting at `start`: its range and its elements' ranges (trimmed).
+fn elements(b: &[u8], start: usize) -> Option<(Range<usize>, Vec<Range<usize>>)> {
+    if b.get(start) != Some(&b'[') {
+        return None;
+    }
+    let mut out = Vec::new();
+    let mut i = skip_ws(b, start + 1);
+    if b.get(i) == Some(&b']') {
+        return Some((start..i + 1, out));
+    }
+    loop {
+        let end = value_end(b, i)?;
+        out.push(i..end);
+        i = skip_ws(b, end);
+        match b.get(i) {
+            Some(b',') => i = skip_ws(b, i + 1),
+            Some(b']') => return Some((start..i + 1, out)),
+            _ => return None,
+        }
+    }
+}
+
+/// Where the value starting at `i` ends (one past it): a string, an object or array (to its
+/// matching bracket, strings inside skipped), or a scalar (to the next delimiter).
+fn value_end(b: &[u8], i: usize) -> Option<usize> {
+    match *b.get(i)? {
+        b'"' => string_end(b, i),
+        b'{' | b'[' => {
+            let mut depth = 0usize;
+            let mut j = i;
+            while j < b.len() {
+                match b[j] {
+                    b'"' => {
+                        j = string_end(b, j)?;
+                        continue;
+                    }
+                    b'{' | b'[' => depth += 1,
+                    b'}' | b']' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            return Some(j + 1);
+                        }
+                    }
+                    _ => {}
+                }
+                j += 1;
+            }
+            None
+        }
+        _ => {
+            let len = b[i..]
+                .iter()
+                .position(|c| matches!(c, b',' | b'}' | b']') || c.is_ascii_whitespace())
+                .unwrap_or(b.len() - i);
+            (len > 0).then_some(i + len)
+        }
+    }
+}
+
+/// One past the closing quote of the string whose opening quote is at `i`.
+fn string_end(b: &[u8], i: usize) -> Option<usize> {
+    let mut j = i + 1;
+    while j < b.len() {
+        match b[j] {
+            b'"' => return Some(j + 1),
+            b'\\' => j += 2,
+            _ => j += 1,
+        }
+    }
+    None
+}
+
+fn skip_ws(b: &[u8], mut i: usize) -> usize {
+    while i < b.len() && matches!(b[i], b' ' | b'\n' | b'\r' | b'\t') {
+        i += 1;
+    }
+    i
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn found<'a>(text: &'a str, key: &str) -> Option<(&'a str, Vec<&'a str>)> {
+        array_of(text, key).map(|(all, els)| {
+            (
+                &text[all],
+                els.into_iter().map(|r| &text[r]).collect::<Vec<_>>(),
+            )
+        })
+    }
+
+    #[test]
+    fn finds_the_elements_of_a_top_level_array() {
+        let text = r#" { "time": 3, "odd": {"schemas": [9]}, "s": "a \" ] [ {", "schemas" :
+            [ {"a": [1, {"b": "]}"}]} , 2.5e3,"x\"y", [ ] , true ], "after": [7] } "#;
+        let (all, els) = found(text, "schemas").unwrap();
+        assert!(all.starts_with('[') && all.ends_with(']'));
+        assert_eq!(
+            els,
+            vec![
+                r#"{"a": [1, {"b": "]}"}]}"#,
+                "2.5e3",
+                r#""x\"y""#,
+                "[ ]",
+                "true"
+            ]
+        );
+        assert_eq!(found(text, "after").unwrap().1, vec!["7"]);
+        assert_eq!(found(r#"{"schemas": []}"#, "schemas").unwrap().1.len(), 0);
+        assert_eq!(found(r#"{"schemas":[ ]}"#, "schemas").unwrap().0, "[ ]");
+    }
+
+    #[test]
+    fn gives_up_on_what_it_does_not_expect() {
+        for text in [
+            r#"[{"schemas": [1]}]"#,
+            r#"{"schemas": {"a": 1}}"#,
+            r#"{"schemas": [1, 2,]}"#,
+            r#"{"schemas": [1 2]}"#,
+            r#"{"sch\u0065mas": [1]}"#,
+            r#"{"time": 1 "schemas": [1]}"#,
+            r#"{"schemas": [1, [2}"#,
+            r#"{"schemas": ["open]}"#,
+            r#"{"time": 1}"#,
+            "",
+        ] {
+            assert!(array_of(text, "schemas").is_none(), "{text}");
+        }
+    }
+}
