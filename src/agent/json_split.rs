@@ -11,8 +11,14 @@ use std::ops::Range;
 /// The byte ranges of the elements of the array that is the value of the top-level key `key`
 /// of the JSON object `text`, and the byte range of the array itself (brackets included).
 /// `None` when `text` is not an object with such a key before any other odd thing (a key with
-/// escapes, a value that is not an array, a trailing comma, an unbalanced bracket).
-pub(crate) fn array_of(text: &str, key: &str) -> Option<(Range<usize>, Vec<Range<usize>>)> {
+/// escapes, a value that is not an array, a trailing comma, an unbalanced bracket), or when an
+/// element is shorter than `min_len` bytes: it cannot be what the caller reads (and a hostile
+/// text of a hundred million one-byte elements would need gigabytes of ranges).
+pub(crate) fn array_of(
+    text: &str,
+    key: &str,
+    min_len: usize,
+) -> Option<(Range<usize>, Vec<Range<usize>>)> {
     let b = text.as_bytes();
     let mut i = skip_ws(b, 0);
     if b.get(i) != Some(&b'{') {
@@ -36,7 +42,7 @@ pub(crate) fn array_of(text: &str, key: &str) -> Option<(Range<usize>, Vec<Range
         }
         i = skip_ws(b, i + 1);
         if name == key.as_bytes() {
-            return elements(b, i);
+            return elements(b, i, min_len);
         }
         // Its value, skipped.
         i = skip_ws(b, value_end(b, i)?);
@@ -48,7 +54,7 @@ pub(crate) fn array_of(text: &str, key: &str) -> Option<(Range<usize>, Vec<Range
 }
 
 /// The array starting at `start`: its range and its elements' ranges (trimmed).
-fn elements(b: &[u8], start: usize) -> Option<(Range<usize>, Vec<Range<usize>>)> {
+fn elements(b: &[u8], start: usize, min_len: usize) -> Option<(Range<usize>, Vec<Range<usize>>)> {
     if b.get(start) != Some(&b'[') {
         return None;
     }
@@ -59,6 +65,9 @@ fn elements(b: &[u8], start: usize) -> Option<(Range<usize>, Vec<Range<usize>>)>
     }
     loop {
         let end = value_end(b, i)?;
+        if end - i < min_len {
+            return None;
+        }
         out.push(i..end);
         i = skip_ws(b, end);
         match b.get(i) {
@@ -131,7 +140,7 @@ mod tests {
     use super::*;
 
     fn found<'a>(text: &'a str, key: &str) -> Option<(&'a str, Vec<&'a str>)> {
-        array_of(text, key).map(|(all, els)| {
+        array_of(text, key, 1).map(|(all, els)| {
             (
                 &text[all],
                 els.into_iter().map(|r| &text[r]).collect::<Vec<_>>(),
@@ -174,7 +183,10 @@ mod tests {
             r#"{"time": 1}"#,
             "",
         ] {
-            assert!(array_of(text, "schemas").is_none(), "{text}");
+            assert!(array_of(text, "schemas", 1).is_none(), "{text}");
         }
+        let short = r#"{"schemas": [{"a": 1}, 2]}"#;
+        assert!(array_of(short, "schemas", 2).is_none());
+        assert_eq!(array_of(short, "schemas", 1).unwrap().1.len(), 2);
     }
 }

@@ -233,7 +233,10 @@ impl<'a> SplitJson<'a> {
     /// `None` for a memory too small to be worth splitting, or a text `json_split` does not
     /// expect (read it as one).
     pub fn of(text: &'a str) -> Option<SplitJson<'a>> {
-        let (array, schemas) = super::json_split::array_of(text, "schemas")?;
+        // The shortest schema dps reads, its seven required keys with one-character values, is
+        // longer than this.
+        const SHORTEST: usize = 64;
+        let (array, schemas) = super::json_split::array_of(text, "schemas", SHORTEST)?;
         if schemas.len() < load::SPLIT {
             return None;
         }

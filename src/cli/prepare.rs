@@ -175,10 +175,10 @@ pub fn read_memory(
             line,
             column,
         } => {
-            let offset = offset_of(&text, line, column);
+            let (source, offset) = excerpt(&text, offset_of(&text, line, column));
             Failure::from(MemoryError::Format {
                 path: shown.clone(),
-                text: NamedSource::new(shown.clone(), text.clone()),
+                text: NamedSource::new(shown.clone(), source),
                 at: SourceSpan::from((offset, 0)),
                 reason,
             })
@@ -237,6 +237,40 @@ pub fn read_memory(
     }
     Ok(loaded.memory)
 }
+
+/// The source a memory format error is shown in, and the error's offset in it: the text; but
+/// a line longer than [`LONG_LINE`] (a large memory is written
+/// on one line) is cut to the bytes around the error, between ellipses, so that the diagnostic
+/// does not print megabytes (the error's own text gives its line and column).
+fn excerpt(text: &str, offset: usize) -> (String, usize) {
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    if end - start <= LONG_LINE {
+        return (text.to_string(), offset);
+    }
+    let floor = |mut i: usize| {
+        while !text.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    };
+    let from = floor(offset.saturating_sub(CONTEXT).max(start));
+    let to = floor((offset + CONTEXT).min(end));
+    let mut source = text[..start].to_string();
+    if from > start {
+        source.push('…');
+    }
+    let at = source.len() + (offset - from);
+    source.push_str(&text[from..to]);
+    if to < end {
+        source.push('…');
+    }
+    (source, at)
+}
+
+/// Lines longer than this are shown cut ([`excerpt`]), this many bytes each side of the error.
+const LONG_LINE: usize = 400;
+const CONTEXT: usize = 80;
 
 fn offset_of(text: &str, line: usize, column: usize) -> usize {
     let start: usize = text
@@ -335,4 +369,29 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[(&str, &Path)]) -> Result<(), 
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A memory format error on a short line is shown in the whole text; on a line longer than
+    /// `LONG_LINE` (a large memory is one line) in the bytes around it, the offset moved with it.
+    #[test]
+    fn a_long_line_is_shown_cut_around_the_error() {
+        let text = "{\n\"a\": 1}\n";
+        assert_eq!(excerpt(text, 3), (text.to_string(), 3));
+        let long = format!("{{\"x\": [{}é], \"bad\": true}}", "1,".repeat(500));
+        let at = long.find("\"bad\"").unwrap();
+        let (source, offset) = excerpt(&long, at);
+        assert!(source.len() < 2 * CONTEXT + 8, "{}", source.len());
+        assert!(
+            source.starts_with('…') && !source.ends_with('…'),
+            "{source}"
+        );
+        assert!(source[offset..].starts_with("\"bad\": true}"), "{source}");
+        let (head, offset) = excerpt(&long, 2);
+        assert!(!head.starts_with('…') && head.ends_with('…'));
+        assert_eq!(&head[offset..offset + 3], "x\":");
+    }
 }
