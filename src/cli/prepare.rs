@@ -243,17 +243,20 @@ pub fn read_memory(
 /// on one line) is cut to the bytes around the error, between ellipses, so that the diagnostic
 /// does not print megabytes (the error's own text gives its line and column).
 fn excerpt(text: &str, offset: usize) -> (String, usize) {
-    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
-    let end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
-    if end - start <= LONG_LINE {
-        return (text.to_string(), offset);
-    }
     let floor = |mut i: usize| {
+        i = i.min(text.len());
         while !text.is_char_boundary(i) {
             i -= 1;
         }
         i
     };
+    // (A column may point inside a character.)
+    let offset = floor(offset);
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    if end - start <= LONG_LINE {
+        return (text.to_string(), offset);
+    }
     let from = floor(offset.saturating_sub(CONTEXT).max(start));
     let to = floor((offset + CONTEXT).min(end));
     let mut source = text[..start].to_string();
@@ -393,5 +396,10 @@ mod tests {
         let (head, offset) = excerpt(&long, 2);
         assert!(!head.starts_with('…') && head.ends_with('…'));
         assert_eq!(&head[offset..offset + 3], "x\":");
+        // An offset inside a character, or past the end, is taken back to one before it.
+        let e = long.find('é').unwrap();
+        let (_, offset) = excerpt(&long, e + 1);
+        assert!(offset <= CONTEXT + 3);
+        assert_eq!(excerpt(text, 99).1, text.len());
     }
 }
