@@ -182,6 +182,27 @@ fn exit_codes() {
     ]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("dps::run::memory_format"), "{err}");
+    // On a long line (a large memory is one line), the error is shown cut around it.
+    let long = tmp("long-memory.json");
+    let _ = std::fs::write(
+        &long,
+        format!(
+            "{{\"version\": 1, \"pad\": \"{}\", \"time\": \"soon\"}}",
+            "x".repeat(5000)
+        ),
+    );
+    let (code, _, err) = dps(&[
+        "run",
+        "scenarios/experiment-2-sim.dps",
+        "--memory-in",
+        long.to_str().unwrap_or_default(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("dps::run::memory_format") && err.contains("soon"),
+        "{err}"
+    );
+    assert!(err.contains("line 1 column") && err.len() < 2000, "{err}");
     // Success: 0.
     assert_eq!(dps(&["--help"]).0, 0);
 }

@@ -571,6 +571,24 @@ mod tests {
     use super::*;
     use crate::body::{BodySpec, PropRange, Value};
 
+    /// A scoring context with no world perceived and the default weights, for scoring chains.
+    fn no_world<'a>(
+        readings: Readings,
+        memory: &'a Memory,
+        matcher: &'a Matcher,
+        now: u64,
+    ) -> Ctx<'a> {
+        Ctx {
+            readings,
+            weights: Weights::default(),
+            memory,
+            matcher,
+            ws: &[],
+            now,
+            cache: StepCache::default(),
+        }
+    }
+
     fn obs(sensor: &str, props: &[(&str, Value)]) -> Observation {
         Observation {
             sensor: sensor.into(),
@@ -797,15 +815,7 @@ mod tests {
             ..Memory::default()
         };
         let m = Matcher::default();
-        let ctx = Ctx {
-            readings: Readings::PAPER,
-            weights: Weights::default(),
-            memory: &mem,
-            matcher: &m,
-            ws: &[],
-            now: 3,
-            cache: StepCache::default(),
-        };
+        let ctx = no_world(Readings::PAPER, &mem, &m, 3);
         let chain = never_run();
         close(
             score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,
@@ -869,15 +879,7 @@ mod tests {
                 diff,
                 ..Readings::PAPER
             };
-            let ctx = Ctx {
-                readings,
-                weights: Weights::default(),
-                memory: &mem,
-                matcher: &m,
-                ws: &[],
-                now: 1,
-                cache: StepCache::default(),
-            };
+            let ctx = no_world(readings, &mem, &m, 1);
             let chain = never_run();
             score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation
         };
@@ -956,15 +958,7 @@ mod tests {
                 recency,
                 ..Readings::PAPER
             };
-            let ctx = Ctx {
-                readings,
-                weights: Weights::default(),
-                memory: &mem,
-                matcher: &m,
-                ws: &[],
-                now: 10,
-                cache: StepCache::default(),
-            };
+            let ctx = no_world(readings, &mem, &m, 10);
             score_chain(&ctx, chain, members, ChainStatics::of(members), None).excitation
         };
         let score = |recency: Recency, chain: &Chain| score_of(recency, chain, &[&s1, &s2]);

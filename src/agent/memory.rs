@@ -17,7 +17,7 @@ use super::schema::{
     ActionTemplate, Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId, Term,
 };
 use super::step_hash::StepHasher as KeyHasher;
-use crate::body::{Name, Observation, Value};
+use crate::body::{ActionCall, Name, Observation, Value};
 
 /// How an observation is counted for novelty and habituation (eqs. 2–5).
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -969,23 +969,21 @@ impl Memory {
         action: &'a ActionTemplate,
         binding: &Binding,
     ) -> std::borrow::Cow<'a, str> {
-        let choice = |v: &Value| matches!(v, Value::Sym(_) | Value::Bool(_));
-        if self.readings.pair_action == PairAction::Name
-            || !action.args.iter().any(|t| match t {
-                Term::Val(v) => choice(v),
-                Term::Var { .. } => true,
-            })
-        {
+        if self.readings.pair_action == PairAction::Name {
             return std::borrow::Cow::Borrowed(&action.name);
         }
-        let mut label = action.name.clone();
-        for v in action.args.iter().filter_map(|t| binding.value(t)) {
-            if choice(&v) {
-                label.push(' ');
-                label.push_str(&v.to_string());
-            }
+        with_choices(
+            &action.name,
+            action.args.iter().filter_map(|t| binding.value(t)),
+        )
+    }
+
+    /// [`Memory::pair_action`] of an action as it was sent.
+    pub(crate) fn pair_action_of<'a>(&self, call: &'a ActionCall) -> std::borrow::Cow<'a, str> {
+        if self.readings.pair_action == PairAction::Name {
+            return std::borrow::Cow::Borrowed(&call.name);
         }
-        std::borrow::Cow::Owned(label)
+        with_choices(&call.name, call.args.iter().cloned())
     }
 
     /// The keys an object perception is counted under for novelty and habituation (eqs. 2–5):
@@ -1227,6 +1225,17 @@ impl Memory {
                 .habituate(eq4, acts, old_last, t);
         }
     }
+}
+
+/// `name`, followed by those of `args` that are a choice (a symbol or yes/no), not a number.
+fn with_choices<'a>(name: &'a str, args: impl Iterator<Item = Value>) -> std::borrow::Cow<'a, str> {
+    let mut label: Option<String> = None;
+    for v in args.filter(|v| matches!(v, Value::Sym(_) | Value::Bool(_))) {
+        let l = label.get_or_insert_with(|| name.to_string());
+        l.push(' ');
+        l.push_str(&v.to_string());
+    }
+    label.map_or(std::borrow::Cow::Borrowed(name), std::borrow::Cow::Owned)
 }
 
 /// The keys one schema is filed under, which depend on it alone (and on how values compare):

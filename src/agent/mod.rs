@@ -1513,6 +1513,8 @@ impl Agent {
         let changed = !appeared.is_empty() || !vanished.is_empty();
         let generalised = s.generalised;
         let bootstrap = s.bootstrap;
+        // The action of the object–action pairs this execution counts (eqs. 2–5).
+        let action = self.memory.pair_action_of(call);
         if success {
             self.memory.schema_mut(id).successes += 1;
         }
@@ -1544,10 +1546,6 @@ impl Agent {
                 .filter_map(|p| p.instantiate(&Binding::default()))
                 .collect();
             featured.extend(here.iter().filter(|o| after_set.contains(o)).cloned());
-            let action = self
-                .memory
-                .pair_action(&ActionTemplate::of(call), &Binding::default())
-                .into_owned();
             self.memory.record_bound_run(id, &action, &here, now);
         }
         let mut learned = Vec::new();
@@ -1594,10 +1592,6 @@ impl Agent {
                 .cloned()
                 .collect()
         };
-        let action = self
-            .memory
-            .pair_action(&ActionTemplate::of(call), &Binding::default())
-            .into_owned();
         self.memory.count_featured(&featured, &action, now);
         self.memory.count_confirmed(&confirmed, &action);
         (success, learned)
