@@ -2,6 +2,13 @@
 //!
 //! The modules follow the pipeline; `docs/architecture.md` is the map.
 
+/// Every dps program (the command line, the benches, the tests, the Python module) allocates
+/// through mimalloc: a memory of 10^5 schemas is millions of small allocations made on every
+/// core, and glibc's per-thread arenas grow a page at a time, a system call each (issue 9;
+/// docs/performance.md, "Session 12").
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 // The Dev-PSchema agent.
 pub mod agent;
 // The contract between the agent and its body (simulator or robot).

@@ -1979,6 +1979,16 @@ mod tests {
             assert!(SplitJson::of(&text).and_then(SplitJson::read).is_none());
             let split = Memory::from_json(&text).err().map(|e| e.to_string());
             assert_eq!(split, e);
+            // Brackets that do not balance, and an escaped quote: wherever the scan cuts such
+            // a text, the error is the whole text's.
+            for odd in [r#""pre": [3},"#, r#""pre": [{3],"#, r#""pre": "\"}","#] {
+                let text = text.replacen(r#""pre": 3,"#, odd, 1);
+                let e = serde_json::from_str::<Memory>(&text)
+                    .err()
+                    .map(|e| e.to_string());
+                assert!(e.is_some(), "{odd}");
+                assert_eq!(Memory::from_json(&text).err().map(|e| e.to_string()), e);
+            }
         }
     }
 }
