@@ -42,7 +42,7 @@ pub(crate) fn array_of(
         }
         i = skip_ws(b, i + 1);
         if name == key.as_bytes() {
-            return elements(b, i, min_len);
+            return elements_in_halves(b, i, min_len, SPLIT_AT);
         }
         // Its value, skipped.
         i = skip_ws(b, value_end(b, i)?);
@@ -53,17 +53,73 @@ pub(crate) fn array_of(
     }
 }
 
-/// The array starting at `start`: its range and its elements' ranges (trimmed).
-fn elements(b: &[u8], start: usize, min_len: usize) -> Option<(Range<usize>, Vec<Range<usize>>)> {
-    if b.get(start) != Some(&b'[') {
-        return None;
+/// Texts from this many bytes on are scanned in two halves, one on each core.
+const SPLIT_AT: usize = 1 << 20;
+
+/// [`elements`], found in two halves at once when the text from `start` on is `split_at`
+/// bytes or more: the first half is scanned from the array's start, the second from an
+/// element that seems to start in the middle (a `{` after `}` and `,`). The first half's scan
+/// reads the text exactly as the whole scan does, and the result is used only if it meets
+/// that element at an element's start; so the ranges are those of [`elements`], and otherwise
+/// the text is scanned as one (a `},{` inside a string only costs the second half's work).
+fn elements_in_halves(
+    b: &[u8],
+    start: usize,
+    min_len: usize,
+    split_at: usize,
+) -> Option<(Range<usize>, Vec<Range<usize>>)> {
+    let mid = start + (b.len() - start) / 2;
+    let cut = (b.len() - start >= split_at && b.get(start) == Some(&b'['))
+        .then(|| element_after(b, mid))
+        .flatten();
+    let Some(cut) = cut else {
+        return elements(b, start, min_len);
+    };
+    let (first, second) = rayon::join(
+        || elements_from(b, skip_ws(b, start + 1), min_len, Some(cut)),
+        || elements_from(b, cut, min_len, None),
+    );
+    match (first, second) {
+        (Some((_, mut first)), Some((end, second))) => {
+            first.extend(second);
+            Some((start..end, first))
+        }
+        _ => elements(b, start, min_len),
     }
+}
+
+/// The first `{` from `from` on that follows a `,` that follows a `}` (whitespace apart).
+fn element_after(b: &[u8], from: usize) -> Option<usize> {
+    let before = |mut i: usize| {
+        while i > 0 && matches!(b[i - 1], b' ' | b'\n' | b'\r' | b'\t') {
+            i -= 1;
+        }
+        (i > 0).then(|| (i - 1, b[i - 1]))
+    };
+    (from..b.len()).find(|&i| {
+        b[i] == b'{'
+            && before(i)
+                .is_some_and(|(j, c)| c == b',' && before(j).is_some_and(|(_, c)| c == b'}'))
+    })
+}
+
+/// The elements of an array from the element starting at `at`: to the array's end (and one
+/// past its closing bracket), or, given a `cut`, those before it if an element starts exactly
+/// there (and `cut`).
+fn elements_from(
+    b: &[u8],
+    at: usize,
+    min_len: usize,
+    cut: Option<usize>,
+) -> Option<(usize, Vec<Range<usize>>)> {
     let mut out = Vec::new();
-    let mut i = skip_ws(b, start + 1);
-    if b.get(i) == Some(&b']') {
-        return Some((start..i + 1, out));
-    }
+    let mut i = at;
     loop {
+        match cut {
+            Some(c) if i == c => return Some((i, out)),
+            Some(c) if i > c => return None,
+            _ => {}
+        }
         let end = value_end(b, i)?;
         if end - i < min_len {
             return None;
@@ -72,10 +128,23 @@ fn elements(b: &[u8], start: usize, min_len: usize) -> Option<(Range<usize>, Vec
         i = skip_ws(b, end);
         match b.get(i) {
             Some(b',') => i = skip_ws(b, i + 1),
-            Some(b']') => return Some((start..i + 1, out)),
+            Some(b']') if cut.is_none() => return Some((i + 1, out)),
             _ => return None,
         }
     }
+}
+
+/// The array starting at `start`: its range and its elements' ranges (trimmed).
+fn elements(b: &[u8], start: usize, min_len: usize) -> Option<(Range<usize>, Vec<Range<usize>>)> {
+    if b.get(start) != Some(&b'[') {
+        return None;
+    }
+    let i = skip_ws(b, start + 1);
+    if b.get(i) == Some(&b']') {
+        return Some((start..i + 1, Vec::new()));
+    }
+    let (end, out) = elements_from(b, i, min_len, None)?;
+    Some((start..end, out))
 }
 
 /// Where the value starting at `i` ends (one past it): a string, an object or array (to its
@@ -167,6 +236,41 @@ mod tests {
         assert_eq!(found(text, "after").unwrap().1, vec!["7"]);
         assert_eq!(found(r#"{"schemas": []}"#, "schemas").unwrap().1.len(), 0);
         assert_eq!(found(r#"{"schemas":[ ]}"#, "schemas").unwrap().0, "[ ]");
+    }
+
+    #[test]
+    fn the_halves_find_what_one_scan_finds() {
+        let el = |i: usize| match i % 5 {
+            0 => format!(r#"{{"a": {i}, "s": "x}},{{y"}}"#),
+            1 => format!(r#"{{"b": [{{"c": {i}}}, {{"d": "]"}}], "e": "\\"}}"#),
+            2 => r#"{"f": "\"}, {", "g": {"h": [1, 2]}}"#.to_string(),
+            3 => format!("{{\n  \"i\": {i}\n}}"),
+            _ => format!(r#"{{"j": "{}"}}"#, "},{".repeat(i % 7)),
+        };
+        for n in [1, 2, 3, 10, 57] {
+            for sep in [",", ", ", ",\n  ", " ,"] {
+                let items: Vec<String> = (0..n).map(el).collect();
+                let text = format!(r#"{{"schemas": [{}], "z": 1}}"#, items.join(sep));
+                let b = text.as_bytes();
+                let start = text.find('[').unwrap();
+                let one = elements(b, start, 1);
+                assert_eq!(one.as_ref().map(|(_, e)| e.len()), Some(n), "{text}");
+                assert_eq!(elements_in_halves(b, start, 1, 0), one, "{text}");
+                // Cut anywhere: only a true element start is taken.
+                for cut in start + 1..b.len() {
+                    let first = elements_from(b, skip_ws(b, start + 1), 1, Some(cut));
+                    if let Some((_, first)) = first {
+                        let (_, all) = one.clone().unwrap();
+                        assert_eq!(first[..], all[..first.len()], "{text} at {cut}");
+                        assert!(all.get(first.len()).is_none_or(|r| r.start == cut));
+                    }
+                }
+            }
+        }
+        // A malformed text gives up in halves as in one.
+        let bad = r#"{"schemas": [{"a": 1}, {"b": 2}, {"c": 3}, {"d": "open]}"#;
+        let start = bad.find('[').unwrap();
+        assert_eq!(elements_in_halves(bad.as_bytes(), start, 1, 0), None);
     }
 
     #[test]
