@@ -285,6 +285,56 @@ impl<'a> SplitJson<'a> {
 /// clone the whole memory, indexes included, to save it.
 impl Serialize for Memory {
     fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        self.serialize_with(ser, &self.schemas)
+    }
+}
+
+/// A memory saved with an empty schema list: the rest of its JSON, which a large memory's
+/// file is written around (see [`Memory::schemas_json`]).
+pub struct WithoutSchemas<'a>(pub &'a Memory);
+
+impl Serialize for WithoutSchemas<'_> {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize_with(ser, &[])
+    }
+}
+
+impl Memory {
+    /// The schema list as compact JSON, exactly as `serde_json::to_string` writes it, each
+    /// schema written on any core (issue 9: one core wrote 10^5 schemas in half a second).
+    pub fn schemas_json(&self) -> serde_json::Result<Vec<u8>> {
+        use rayon::prelude::*;
+        let parts: Vec<Vec<u8>> = self
+            .schemas
+            .par_chunks(1024)
+            .map(|chunk| {
+                let mut out = Vec::with_capacity(chunk.len() * 1024);
+                for (i, s) in chunk.iter().enumerate() {
+                    if i > 0 {
+                        out.push(b',');
+                    }
+                    serde_json::to_writer(&mut out, s)?;
+                }
+                Ok(out)
+            })
+            .collect::<serde_json::Result<_>>()?;
+        let mut out = Vec::with_capacity(parts.iter().map(|p| p.len() + 1).sum::<usize>() + 2);
+        out.push(b'[');
+        for (i, p) in parts.iter().enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            out.extend_from_slice(p);
+        }
+        out.push(b']');
+        Ok(out)
+    }
+
+    fn serialize_with<S: serde::Serializer>(
+        &self,
+        ser: S,
+        schemas: &[Schema],
+    ) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeStruct;
         struct Chains<'a>(&'a ChainStore);
         impl Serialize for Chains<'_> {
@@ -303,7 +353,7 @@ impl Serialize for Memory {
         st.serialize_field("version", &1u32)?;
         st.serialize_field("time", &self.time)?;
         st.serialize_field("location_props", &self.location_props)?;
-        st.serialize_field("schemas", &self.schemas)?;
+        st.serialize_field("schemas", schemas)?;
         st.serialize_field("chains", &Chains(&self.chains))?;
         st.serialize_field("stats", &Stats(&self.stats))?;
         if !self.successions.is_empty() {

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::agent::Memory;
 use crate::agent::config::BootstrapSchema;
-use crate::agent::memory::SplitJson;
+use crate::agent::memory::{SplitJson, WithoutSchemas};
 use crate::agent::schema::Term;
 use crate::body::{ActionCall, ActionSpec, BodySpec, ParamKind, PropRange};
 
@@ -173,22 +173,38 @@ fn signature(a: &ActionSpec) -> String {
 /// gigabytes for 10^5 schemas, issue 9).
 pub fn to_json(memory: &Memory, fingerprint: &Fingerprint) -> Result<String, serde_json::Error> {
     #[derive(Serialize)]
-    struct File<'a> {
+    struct File<'a, M> {
         #[serde(flatten)]
-        memory: &'a Memory,
+        memory: M,
         fingerprint: &'a Fingerprint,
     }
-    let file = File {
-        memory,
+    if memory.schemas().len() < ONE_LINE {
+        let mut text = serde_json::to_string_pretty(&File {
+            memory,
+            fingerprint,
+        })?;
+        text.push('\n');
+        return Ok(text);
+    }
+    // One line, written around its schemas, which are written on every core: the rest (with
+    // the list empty) first, then the list put in its place. The text is the one
+    // `serde_json::to_string` writes.
+    let rest = serde_json::to_string(&File {
+        memory: WithoutSchemas(memory),
         fingerprint,
-    };
-    let mut text = if memory.schemas().len() >= ONE_LINE {
-        serde_json::to_string(&file)?
-    } else {
-        serde_json::to_string_pretty(&file)?
-    };
-    text.push('\n');
-    Ok(text)
+    })?;
+    let empty = r#""schemas":[]"#;
+    let at = rest
+        .find(empty)
+        .map(|i| i + empty.len() - 2)
+        .ok_or_else(|| serde::ser::Error::custom("the memory's JSON has no schema list"))?;
+    let schemas = memory.schemas_json()?;
+    let mut text = Vec::with_capacity(rest.len() + schemas.len() + 1);
+    text.extend_from_slice(&rest.as_bytes()[..at]);
+    text.extend_from_slice(&schemas);
+    text.extend_from_slice(&rest.as_bytes()[at + 2..]);
+    text.push(b'\n');
+    String::from_utf8(text).map_err(serde::ser::Error::custom)
 }
 
 /// Why a memory file's text is not a memory that can be used.
@@ -477,7 +493,7 @@ mod tests {
         let memory = |n: usize| {
             let schemas: Vec<String> = (0..n).map(schema).collect();
             let text = format!(
-                r#"{{"version": 1, "time": 3, "location_props": ["x"], "schemas": [{}], "chains": [], "stats": []}}"#,
+                r#"{{"version": 1, "time": 3, "location_props": ["x"], "schemas": [{}], "chains": [{{"id": 0, "members": [0, 1], "activations": 1, "successes": 1, "last_run": 2, "motor": false}}], "stats": []}}"#,
                 schemas.join(", ")
             );
             parse(&text).unwrap().memory
@@ -486,6 +502,20 @@ mod tests {
         let large = memory(ONE_LINE);
         let text = to_json(&large, &f).unwrap();
         assert_eq!(text.lines().count(), 1);
+        // Written around its schemas on every core, the text is the one serde_json writes.
+        #[derive(Serialize)]
+        struct Serial<'a> {
+            #[serde(flatten)]
+            memory: &'a Memory,
+            fingerprint: &'a Fingerprint,
+        }
+        let serial = serde_json::to_string(&Serial {
+            memory: &large,
+            fingerprint: &f,
+        })
+        .unwrap();
+        assert_eq!(text, serial + "\n");
+        assert!(text.contains(r#""chains":[{"id":0,"members":[0,1]"#));
         let back = parse(&text).unwrap();
         assert_eq!(back.fingerprint, Some(f.clone()));
         assert_eq!(
