@@ -206,23 +206,10 @@ impl From<MemoryData> for Memory {
     }
 }
 
-impl Memory {
-    /// A memory from its JSON text: what `serde_json::from_str` reads, the same memory, but a
-    /// large one's schemas are read on every core (issue 9: one thread read 10^5 schemas in
-    /// about a second). Where the text is not what dps writes (or has an error), it is read as
-    /// one, so errors say where they are exactly as `serde_json::from_str` does.
-    pub fn from_json(text: &str) -> serde_json::Result<Memory> {
-        match SplitJson::of(text).and_then(SplitJson::read) {
-            Some(m) => Ok(m),
-            None => serde_json::from_str(text),
-        }
-    }
-}
-
 /// A large memory's JSON text split for reading on every core: the ranges of its schemas
 /// (found by `json_split`) and the rest of the text, with the schema array emptied, which is
 /// small and can be read apart (`memory_file` reads its version and fingerprint from it).
-pub struct SplitJson<'a> {
+pub(crate) struct SplitJson<'a> {
     text: &'a str,
     schemas: Vec<std::ops::Range<usize>>,
     /// The text with `"schemas": []`.
@@ -291,7 +278,7 @@ impl Serialize for Memory {
 
 /// A memory saved with an empty schema list: the rest of its JSON, which a large memory's
 /// file is written around (see [`Memory::schemas_json`]).
-pub struct WithoutSchemas<'a>(pub &'a Memory);
+pub(crate) struct WithoutSchemas<'a>(pub &'a Memory);
 
 impl Serialize for WithoutSchemas<'_> {
     fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
@@ -302,7 +289,7 @@ impl Serialize for WithoutSchemas<'_> {
 impl Memory {
     /// The schema list as compact JSON, exactly as `serde_json::to_string` writes it, each
     /// schema written on any core (issue 9: one core wrote 10^5 schemas in half a second).
-    pub fn schemas_json(&self) -> serde_json::Result<Vec<u8>> {
+    pub(crate) fn schemas_json(&self) -> serde_json::Result<Vec<u8>> {
         use rayon::prelude::*;
         let parts: Vec<Vec<u8>> = self
             .schemas
@@ -1958,6 +1945,15 @@ mod tests {
         )
     }
 
+    /// What `memory_file::parse` does with a memory's text: split and read on every core, or,
+    /// where that does not go, read as one (for the error and where it is).
+    fn read_as_memory_file(text: &str) -> serde_json::Result<Memory> {
+        match SplitJson::of(text).and_then(SplitJson::read) {
+            Some(m) => Ok(m),
+            None => serde_json::from_str(text),
+        }
+    }
+
     #[test]
     fn a_large_memory_read_on_two_threads_is_indexed_as_one_schema_after_another()
     -> Result<(), serde_json::Error> {
@@ -2006,7 +2002,7 @@ mod tests {
         // A small memory is read as one.
         assert!(SplitJson::of(&many_schemas(10, true, None)).is_none());
         assert_eq!(
-            Memory::from_json(&many_schemas(10, true, None))?
+            read_as_memory_file(&many_schemas(10, true, None))?
                 .schemas()
                 .len(),
             10
@@ -2027,7 +2023,7 @@ mod tests {
             );
             // Read on every core, the error is the one reading it as one gives, position too.
             assert!(SplitJson::of(&text).and_then(SplitJson::read).is_none());
-            let split = Memory::from_json(&text).err().map(|e| e.to_string());
+            let split = read_as_memory_file(&text).err().map(|e| e.to_string());
             assert_eq!(split, e);
             // Brackets that do not balance, and an escaped quote: wherever the scan cuts such
             // a text, the error is the whole text's.
@@ -2037,7 +2033,7 @@ mod tests {
                     .err()
                     .map(|e| e.to_string());
                 assert!(e.is_some(), "{odd}");
-                assert_eq!(Memory::from_json(&text).err().map(|e| e.to_string()), e);
+                assert_eq!(read_as_memory_file(&text).err().map(|e| e.to_string()), e);
             }
         }
     }
