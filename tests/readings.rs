@@ -64,6 +64,35 @@ fn random_ties_give_different_infants_and_one_seed_one_trace() {
 }
 
 #[test]
+fn action_ties_keep_the_first_declared_action_and_vary_its_target() {
+    let world = "scenarios/suite/exp2-two-toys.dps";
+    let args = |seed: &'static str| vec!["run", world, "--set", "ties=action", "--seed", seed];
+    let a = trace(&args("1"), "action1.jsonl");
+    assert_eq!(
+        a,
+        trace(&args("1"), "action1b.jsonl"),
+        "one seed, one trace"
+    );
+    let runs: Vec<Vec<String>> = ["1", "2", "3", "4", "5"]
+        .iter()
+        .map(|s| played(&trace(&args(s), &format!("action-s{s}.jsonl"))))
+        .collect();
+    // The first three steps: untried reaches tie with grasp and release at 0.7 (the hand is
+    // at an object from step 2 on), and `reach` is declared first, so every seed reaches;
+    // which object it reaches is the seed's.
+    for run in &runs {
+        for step in &run[..3] {
+            assert!(step.starts_with("[\"reach "), "{run:?}");
+        }
+    }
+    let firsts: std::collections::BTreeSet<&String> = runs.iter().map(|r| &r[0]).collect();
+    assert!(
+        firsts.len() > 1,
+        "every seed reached the same object first: {firsts:?}"
+    );
+}
+
+#[test]
 fn set_changes_one_reading_and_bad_values_are_usage_errors() {
     let (code, _, err) = dps(&[
         "run",

@@ -290,6 +290,11 @@ switch! {
         Age = "age",
         /// A seeded random choice among the equals (`--seed`): different infants.
         Random = "random",
+        /// Among equal bootstrap schemas the action declared first wins (Alg. 1's strict `>`
+        /// over the schemas in the order written) and a seeded random choice picks where it is
+        /// aimed; learned schemas and chains: the older. An infant with a favourite action
+        /// whose targets differ from seed to seed.
+        Action = "action",
     }
 }
 

@@ -423,9 +423,12 @@ impl Agent {
         self.memory.count_perceived(&ws);
         self.memory.set_context(&ws);
         let mut scored = self.score_all(&ws, now);
-        let random =
-            (self.config.readings.ties == Ties::Random).then(|| tie_seed(self.config.seed, now));
-        let Some(win) = winner(&scored, random) else {
+        let win = match self.config.readings.ties {
+            Ties::Age => winner(&scored, None),
+            Ties::Random => winner(&scored, Some(tie_seed(self.config.seed, now))),
+            Ties::Action => self.winner_by_action(&scored, tie_seed(self.config.seed, now)),
+        };
+        let Some(win) = win else {
             return Err(BodyError::new("the agent has no schema it can apply")
                 .with_help("give the agent block at least one bootstrap schema"));
         };
@@ -456,6 +459,39 @@ impl Agent {
             members,
             weights,
         })
+    }
+
+    /// `ties: action`: the age rule's winner, unless it is a bootstrap schema; then a seeded
+    /// choice among the equal bootstrap schemas of the same action (the same name: where it
+    /// is aimed is what the seed decides).
+    fn winner_by_action(&self, scored: &[Scored], seed: u64) -> Option<usize> {
+        let best = winner(scored, None)?;
+        let Pick::Schema { id, .. } = &scored[best].pick else {
+            return Some(best);
+        };
+        let first = self.memory.schema(*id);
+        if !first.bootstrap {
+            return Some(best);
+        }
+        let e = scored[best].scores.excitation;
+        let equals: Vec<usize> = scored
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| match &s.pick {
+                Pick::Schema { id, .. } => {
+                    let other = self.memory.schema(*id);
+                    other.bootstrap
+                        && other.action.name == first.action.name
+                        && (s.scores.excitation - e).abs() <= TIE
+                }
+                Pick::Chain { .. } => false,
+            })
+            .map(|(i, _)| i)
+            .collect();
+        equals
+            .get((seed % equals.len().max(1) as u64) as usize)
+            .copied()
+            .or(Some(best))
     }
 
     /// After learning: the `adapt` rules move the weights once (`adapt.rs`); the weights the

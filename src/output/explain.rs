@@ -408,6 +408,13 @@ fn tie(ctx: &Context<'_>, step: &StepRecord, win: &CandidateRecord, r: &Candidat
             "equals are decided by a seeded random choice (ties: random, seed {} and the step)",
             ctx.header.map_or(0, |h| h.seed)
         )
+    } else if ctx.reading("ties") == Some("action") {
+        format!(
+            "of equal bootstrap schemas the action declared first wins and a seeded random \
+             choice picks where it is aimed (ties: action, seed {} and the step); of others \
+             the older, lower id",
+            ctx.header.map_or(0, |h| h.seed)
+        )
     } else {
         format!(
             "equals go to the older, lower id (ties: age): {} before {}",
