@@ -488,10 +488,7 @@ impl Agent {
             })
             .map(|(i, _)| i)
             .collect();
-        equals
-            .get((seed % equals.len().max(1) as u64) as usize)
-            .copied()
-            .or(Some(best))
+        Some(seeded_pick(&equals, seed).unwrap_or(best))
     }
 
     /// After learning: the `adapt` rules move the weights once (`adapt.rs`); the weights the
@@ -1813,10 +1810,14 @@ fn winner(scored: &[Scored], random: Option<u64>) -> Option<usize> {
         })
         .map(|(i, _)| i)
         .collect();
+    Some(seeded_pick(&equals, seed).unwrap_or(best))
+}
+
+/// One of the equals, chosen by the step's tie seed (`None` if there are none).
+fn seeded_pick(equals: &[usize], seed: u64) -> Option<usize> {
     equals
         .get((seed % equals.len().max(1) as u64) as usize)
         .copied()
-        .or(Some(best))
 }
 
 /// Most excited first; ties as [`winner`] breaks them, so the list reads top-down.
