@@ -417,6 +417,19 @@ switch! {
 }
 
 switch! {
+    /// What an execution changed: the observations that appeared and vanished, which make it
+    /// an experience to learn from (section 2.1) and a learned schema's focus and effects.
+    Change {
+        /// Every observation not perceived exactly as before.
+        Exact = "exact",
+        /// With a numeric tolerance (noisy sensors, section 2.10), only observations with no
+        /// counterpart alike within it (≅, property by property): a re-perception within the
+        /// noise is no change. Without a tolerance the same as `exact`.
+        Tolerant = "tolerant",
+    }
+}
+
+switch! {
     /// How deep chains nest (the paper's future work, section 4: "chains of chains").
     ChainDepth {
         /// Chains of schemas (Alg. 2).
@@ -476,6 +489,8 @@ pub struct Readings {
     pub pair_action: PairAction,
     #[serde(default = "default_bootstrap_stats")]
     pub bootstrap_stats: BootstrapStats,
+    #[serde(default = "default_change")]
+    pub change: Change,
 }
 
 /// A `--set`/`model { }` problem, in words.
@@ -515,6 +530,7 @@ impl Readings {
         paths: PathChoice::All,
         pair_action: PairAction::Name,
         bootstrap_stats: BootstrapStats::Skip,
+        change: Change::Exact,
     };
 
     /// The authors' implementation.
@@ -544,6 +560,7 @@ impl Readings {
         paths: PathChoice::All,
         pair_action: PairAction::Name,
         bootstrap_stats: BootstrapStats::Skip,
+        change: Change::Exact,
     };
 
     /// The default: the paper's equations with the readings chosen on the world suite.
@@ -563,7 +580,7 @@ impl Readings {
     };
 
     /// The switch names, as users write them.
-    pub const NAMES: [&'static str; 25] = [
+    pub const NAMES: [&'static str; 26] = [
         "similarity",
         "aim",
         "object_term",
@@ -589,6 +606,7 @@ impl Readings {
         "paths",
         "pair_action",
         "bootstrap_stats",
+        "change",
     ];
 
     /// The values a switch takes (`sit_out` takes a whole number of steps).
@@ -619,6 +637,7 @@ impl Readings {
             "paths" => PathChoice::NAMES,
             "pair_action" => PairAction::NAMES,
             "bootstrap_stats" => BootstrapStats::NAMES,
+            "change" => Change::NAMES,
             _ => return None,
         })
     }
@@ -651,6 +670,7 @@ impl Readings {
             "paths" => self.paths.name().into(),
             "pair_action" => self.pair_action.name().into(),
             "bootstrap_stats" => self.bootstrap_stats.name().into(),
+            "change" => self.change.name().into(),
             _ => return None,
         })
     }
@@ -744,6 +764,7 @@ impl Readings {
                 &mut self.bootstrap_stats,
                 bad,
             ),
+            "change" => pick(Change::from_name(value), &mut self.change, bad),
             _ => pick(Links::from_name(value), &mut self.links, bad),
         }
     }
@@ -790,6 +811,11 @@ fn default_pair_action() -> PairAction {
 /// Before the switch existed, bootstrap schemas counted only in their own λ.
 fn default_bootstrap_stats() -> BootstrapStats {
     BootstrapStats::Skip
+}
+
+/// Before the switch existed, every observation not perceived exactly as before had changed.
+fn default_change() -> Change {
+    Change::Exact
 }
 
 fn default_chain_depth() -> ChainDepth {

@@ -33,7 +33,7 @@ use serde::Serialize;
 use crate::body::{ActionCall, Body, BodyError, BodySpec, Observation, ParamKind, Value};
 pub use config::AgentConfig;
 use config::{
-    Aim, BootstrapLinks, BootstrapStats, ChainDepth, ChainScore, Conditions, Failure,
+    Aim, BootstrapLinks, BootstrapStats, ChainDepth, ChainScore, Change, Conditions, Failure,
     GeneralisedStats, Links, PathChoice, Recency, Success, Ties,
 };
 use excitation::{ChainStatics, Ctx, Scores};
@@ -1534,10 +1534,18 @@ impl Agent {
         // Set lookups, not `contains` scans: a world of n objects costs n, not n² (issue 9).
         let before_set: StepSet<&Observation> = before.iter().collect();
         let after_set: StepSet<&Observation> = after.iter().collect();
-        let appeared: Vec<&Observation> =
+        let mut appeared: Vec<&Observation> =
             after.iter().filter(|o| !before_set.contains(o)).collect();
-        let vanished: Vec<&Observation> =
+        let mut vanished: Vec<&Observation> =
             before.iter().filter(|o| !after_set.contains(o)).collect();
+        if self.config.readings.change == Change::Tolerant && self.matcher.tolerant() {
+            // An observation that appeared and one that vanished, alike within the tolerance,
+            // are one thing perceived twice: neither changed. Only the inexact ones are
+            // compared, so a noise-free world compares nothing.
+            let (was, now) = (vanished.clone(), appeared.clone());
+            appeared.retain(|o| !was.iter().any(|b| self.matcher.alike(o, b)));
+            vanished.retain(|o| !now.iter().any(|a| self.matcher.alike(o, a)));
+        }
         let unpredicted = appeared.iter().any(|o| {
             !s.post
                 .iter()

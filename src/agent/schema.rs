@@ -366,6 +366,19 @@ impl Matcher {
         }
     }
 
+    /// Whether two observations are the same thing unchanged (≅ property by property, the
+    /// same properties): in a noisy world a re-perception within the tolerance is no change.
+    pub fn alike(&self, a: &Observation, b: &Observation) -> bool {
+        a.sensor == b.sensor
+            && a.body == b.body
+            && a.props.len() == b.props.len()
+            && a.props.iter().all(|(k, v)| {
+                b.props
+                    .get(k)
+                    .is_some_and(|w| self.same(&a.sensor, k, v, w))
+            })
+    }
+
     /// A number taken to the tolerance's grid (`tolerance × range` wide cells), so that noisy
     /// re-perceptions of one thing share a statistics key; other values unchanged.
     pub fn quantise(&self, sensor: &str, prop: &str, v: &Value) -> Value {
@@ -867,6 +880,38 @@ mod tests {
             _ => {}
         }
         p
+    }
+
+    /// Two perceptions are alike when every property is ≅: with tolerance 0.1 and no declared
+    /// range, numbers within a tenth of the larger (50 and 54: |4| ≤ 5.4) are, 50 and 60
+    /// (|10| > 6) are not; another property set, sensor or body flag is never alike.
+    #[test]
+    fn alike_perceptions_are_the_same_within_the_tolerance() {
+        let obs = |sensor: &str, x: f64, extra: bool| {
+            let mut props: Props<Value> = Props::new();
+            props.insert("x".into(), Value::Float(x));
+            props.insert("colour".into(), Value::Sym("red".into()));
+            if extra {
+                props.insert("y".into(), Value::Int(1));
+            }
+            Observation {
+                sensor: sensor.into(),
+                body: false,
+                props,
+            }
+        };
+        let m = Matcher::new(&BodySpec::default(), 0.1);
+        assert!(m.alike(&obs("visual", 50.0, false), &obs("visual", 54.0, false)));
+        assert!(!m.alike(&obs("visual", 50.0, false), &obs("visual", 60.0, false)));
+        assert!(!m.alike(&obs("visual", 50.0, false), &obs("visual", 50.0, true)));
+        assert!(!m.alike(&obs("visual", 50.0, false), &obs("touch", 50.0, false)));
+        let mut body = obs("visual", 50.0, false);
+        body.body = true;
+        assert!(!m.alike(&obs("visual", 50.0, false), &body));
+        // Without a tolerance only equal perceptions are alike.
+        let exact = Matcher::default();
+        assert!(exact.alike(&obs("visual", 50.0, false), &obs("visual", 50.0, false)));
+        assert!(!exact.alike(&obs("visual", 50.0, false), &obs("visual", 54.0, false)));
     }
 
     /// The index of an assignment (the content lookup among it) gives every class exactly the
