@@ -576,6 +576,7 @@ impl Readings {
         generalised_stats: GeneralisedStats::Bound,
         diff: Diff::Changed,
         bootstrap_links: BootstrapLinks::Predicted,
+        change: Change::Tolerant,
         ..Readings::PAPER
     };
 
