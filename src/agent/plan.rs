@@ -27,6 +27,7 @@
 use std::cmp::Ordering;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
+use super::config::{Conditions, Links};
 use super::schema::{Binding, ChainId, Schema, SchemaId};
 use super::{Agent, Mode, Step, StepKind};
 use crate::body::{ActionCall, Body, BodyError, Observation};
@@ -285,13 +286,16 @@ impl Agent {
                 for m in &c.members {
                     let s = self.memory.schema(*m);
                     let b = Binding::default();
-                    if s.generalised || !self.matcher.satisfied(&s.pre, &state, &b) {
+                    if s.generalised
+                        || !self.matcher.satisfied(&s.pre, &state, &b)
+                        || !self.feels_as_learned(s, &state)
+                    {
                         break;
                     }
                     let Some(call) = s.action.instantiate(&b).filter(|c| self.callable(c)) else {
                         break;
                     };
-                    let Some(next) = self.predict(s, &b, &state) else {
+                    let Some(next) = self.expect(s, &b, &state) else {
                         break;
                     };
                     state = next.clone();
@@ -312,10 +316,12 @@ impl Agent {
         }
         for (id, binding, call) in &applicable {
             let s = self.memory.schema(*id);
-            if s.pre.len() < specificity.get(call).copied().unwrap_or(0) {
+            if s.pre.len() < specificity.get(call).copied().unwrap_or(0)
+                || !self.feels_as_learned(s, ws)
+            {
                 continue;
             }
-            let Some(next) = self.predict(s, binding, ws) else {
+            let Some(next) = self.expect(s, binding, ws) else {
                 continue;
             };
             if next == ws {
@@ -339,6 +345,79 @@ impl Agent {
             ));
         }
         out
+    }
+
+    /// What a plan expects after a schema. With the whole world as preconditions
+    /// (`conditions: world`) this is [`Agent::predict`]. With focused preconditions a learned
+    /// schema's postconditions still hold the whole state after it when it was learned, and
+    /// the bystanders there were only where they happened to be (the cube lying elsewhere when
+    /// the empty grasp at the hole was learned): the plan then takes away what the schema is
+    /// about (its preconditions' objects and its focus) as it was before, where its
+    /// postconditions no longer hold it (the cube dropped in the hole, the touch of it), and
+    /// writes over the present state what it is about as it is after, and the body. A
+    /// generalised schema's focus is its first experience's, so it is predicted as before.
+    fn expect(&self, s: &Schema, b: &Binding, ws: &[Observation]) -> Option<Vec<Observation>> {
+        if s.pre.is_empty() || s.generalised || self.config.readings.conditions == Conditions::World
+        {
+            return self.predict(s, b, ws);
+        }
+        let post: Vec<Observation> = s
+            .post
+            .iter()
+            .map(|p| p.instantiate(b))
+            .collect::<Option<_>>()?;
+        let about: Vec<Observation> = s.focus.iter().filter_map(|p| p.instantiate(b)).collect();
+        let mut state = ws.to_vec();
+        for gone in s
+            .pre
+            .iter()
+            .filter(|p| !p.body)
+            .filter_map(|p| p.instantiate(b))
+            .chain(about.iter().cloned())
+            .filter(|o| !post.contains(o))
+        {
+            if let Some(i) = state.iter().position(|o| *o == gone) {
+                state.remove(i);
+            }
+        }
+        let brought: Vec<&Observation> = post
+            .iter()
+            .filter(|q| (q.body || about.contains(q)) && !state.contains(q))
+            .collect();
+        // Each replaces the observation of its sensor it shares most values with, among those
+        // the schema's postconditions do not hold as they are (those stay); or is added.
+        let mut kept: Vec<bool> = state.iter().map(|o| post.contains(o)).collect();
+        for q in brought {
+            let target = state
+                .iter()
+                .enumerate()
+                .filter(|(i, o)| !kept[*i] && o.sensor == q.sensor && o.body == q.body)
+                .filter(|(_, o)| q.body || q.shared_values(o) > 0)
+                .max_by_key(|(_, o)| q.shared_values(o))
+                .map(|(i, _)| i);
+            match target {
+                Some(i) => {
+                    state[i] = q.clone();
+                    kept[i] = true;
+                }
+                None => {
+                    state.push(q.clone());
+                    kept.push(true);
+                }
+            }
+        }
+        Some(sorted(state))
+    }
+
+    /// `links: felt` in a plan: a learned schema is expected to do what it did only where what
+    /// it was learned feeling is felt (the block in the hand of the carrying reach), as a chain
+    /// link asks (`links.rs`). Other readings, bootstrap and generalised schemas (which keep no
+    /// effects to tell what their action changed): always.
+    fn feels_as_learned(&self, s: &Schema, state: &[Observation]) -> bool {
+        s.pre.is_empty()
+            || s.generalised
+            || self.config.readings.links != Links::Felt
+            || super::links::felt(&self.matcher, &self.memory.location_props, s, state)
     }
 
     /// What the agent expects to perceive after a schema (module docs): a learned schema's
