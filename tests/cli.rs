@@ -311,14 +311,15 @@ fn sweep_table_summarises_each_stage_and_json_keeps_the_detail() {
         lines[1].contains("goal  runs  switches  chains  first"),
         "{out}"
     );
-    // squish squish press press squish press squish press squish press: 7 switches.
+    // press press squish squish press squish press squish press squish: 7 switches (under
+    // `ties: action` the first tie goes to `press`, declared first).
     for l in &lines[2..] {
         assert_eq!(
             stage_cells(l),
-            [vec!["-", "10", "7", "0", "squish"]],
+            [vec!["-", "10", "7", "0", "press"]],
             "{out}"
         );
-        assert!(!l.contains("press"), "no action list in the table: {l}");
+        assert!(!l.contains("squish"), "no action list in the table: {l}");
     }
     // Experiment 2: the goal column agrees with the stage ends of `--json`.
     let args = [

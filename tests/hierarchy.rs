@@ -9,11 +9,22 @@ const WORLD: &str = "scenarios/chain-of-chains.dps";
 #[path = "support/traced.rs"]
 mod traced;
 
-/// The step records and the saved memory of one run.
+/// The step records and the saved memory of one run, with `ties: random` (the default before
+/// session 13: under `ties: action` no chain of chains ran in seeds 1–20, docs/model.md).
 fn run(seed: &str, depth: &str) -> (Vec<Value>, Value) {
     let set = format!("chain_depth={depth}");
     traced::traced_run(
-        &["run", WORLD, "--seed", seed, "-q", "--set", &set],
+        &[
+            "run",
+            WORLD,
+            "--seed",
+            seed,
+            "-q",
+            "--set",
+            &set,
+            "--set",
+            "ties=random",
+        ],
         &format!("hierarchy-{seed}-{depth}"),
     )
 }

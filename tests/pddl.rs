@@ -16,6 +16,10 @@ fn export(goal: &str, tag: &str) -> (String, String) {
         "scenarios/experiment-2-sim.dps",
         "--seed",
         "1",
+        // The memory the expected facts and schema ids were read off (ties: random, the
+        // default before session 13).
+        "--set",
+        "ties=random",
         "-q",
         "--memory-out",
         memory.to_str().unwrap_or_default(),

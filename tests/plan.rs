@@ -266,14 +266,16 @@ fn a_step_that_does_not_go_as_predicted_is_planned_again() {
 fn the_plan_search_names_the_schema_that_predicts_an_unreachable_goal() {
     let mut scenario = dps::model::load(std::path::Path::new("scenarios/experiment-2-sim.dps"))
         .unwrap_or_else(|d| panic!("{d}"));
-    let (learned, _) = dps::experiment::sim::simulate(
-        &scenario,
-        scenario.agent.clone(),
-        None,
-        1,
-        &RunOptions::default(),
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    // The memory the counts below were read off: seed 1 with `ties: random` (the default
+    // before session 13).
+    let mut agent = scenario.agent.clone();
+    agent
+        .readings
+        .set("ties", "random")
+        .unwrap_or_else(|e| panic!("{e:?}"));
+    let (learned, _) =
+        dps::experiment::sim::simulate(&scenario, agent, None, 1, &RunOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"));
     // The cube put where the agent never saw it: its learned reach, grasp and carry all ask
     // for the cube at (1, 3), and the bootstrap schemas predict only the hand's moves, so no
     // predicted state has the cube over the hole. The learned release into the hole still
@@ -386,5 +388,8 @@ fn a_plan_expects_only_what_a_focused_schema_is_about() {
         .collect();
     let actions: Vec<&str> = fetch.iter().map(|s| s.actions[0].as_str()).collect();
     assert_eq!(actions, ["reach 0 3", "grasp", "reach 3 1", "release"]);
-    assert!(fetch.iter().all(|s| s.success && s.mode == "plan"), "{fetch:?}");
+    assert!(
+        fetch.iter().all(|s| s.success && s.mode == "plan"),
+        "{fetch:?}"
+    );
 }

@@ -250,6 +250,9 @@ fn own_focus_similarity_keeps_the_release_in_the_drop_chain() {
                 "3",
                 "--set",
                 set.as_str(),
+                // The run the scores below were read off (the default before session 13).
+                "--set",
+                "ties=random",
             ],
             name,
         );
@@ -348,6 +351,9 @@ fn push_crate(set: &str, name: &str) -> String {
             "1",
             "--set",
             set,
+            // The run the terms below were read off (the default before session 13).
+            "--set",
+            "ties=random",
         ],
         name,
     )

@@ -94,7 +94,13 @@ fn concrete_chains_never_leave_the_place_they_were_learned() {
     // A chain may start with the bootstrap reach to the new place (`bootstrap_links:
     // predicted` links its prediction to what can follow it there), but no learned member of
     // a concrete chain is ever bound to it: `reach 0 3` is at most a chain's first action.
-    let (steps, _) = run("1", &["--set", "chain_members=concrete"], "concrete");
+    // Seed 1's run under `ties: random` (the default before session 13): under `ties: action`
+    // play carries the cube to (0, 3), and a concrete schema is learned there.
+    let (steps, _) = run(
+        "1",
+        &["--set", "chain_members=concrete", "--set", "ties=random"],
+        "concrete",
+    );
     for s in stage(&steps, "elsewhere") {
         for c in s["candidates"].as_array().into_iter().flatten() {
             if c["kind"] == "chain" {
@@ -113,6 +119,8 @@ fn concrete_chains_never_leave_the_place_they_were_learned() {
             "chain_members=concrete",
             "--set",
             "bootstrap_links=graph",
+            "--set",
+            "ties=random",
         ],
         "concrete-graph",
     );

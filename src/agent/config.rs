@@ -568,7 +568,7 @@ impl Readings {
         keys: Keys::Pair,
         chain: ChainScore::Eq8Own,
         failure: Failure::Actions,
-        ties: Ties::Random,
+        ties: Ties::Action,
         conditions: Conditions::Focus,
         links: Links::Felt,
         chain_budget: 2_000,
