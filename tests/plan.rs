@@ -330,6 +330,12 @@ fn the_plan_search_names_the_schema_that_predicts_an_unreachable_goal() {
 fn generalised_schemas_take_the_cube_from_where_it_never_was_on_the_first_try() {
     // scenarios/goals/transfer.dps: play with the cube at (1, 3), then at (4, 4); the reach and
     // grasp generalise over the cube's cell. The fetch stage puts it at (0, 3).
+    // Play under the default `ties: action` also learns an empty grasp at the hole while the
+    // cube lay at (1, 3), and a carrying reach whose focused preconditions do not ask for the
+    // cube. Read as whole states, their postconditions predicted "grasp at the hole: the cube
+    // is at (1, 3)", then "reach: the cube is at the hole", and the fetch stage kept trying that
+    // plan until its limit. A plan now expects a focused schema to change only what it is
+    // about, and the carrying reach only where the cube is felt in the hand.
     let scenario = dps::model::load(std::path::Path::new("scenarios/goals/transfer.dps"))
         .unwrap_or_else(|d| panic!("{d}"));
     let options = RunOptions::default();
@@ -358,38 +364,4 @@ fn generalised_schemas_take_the_cube_from_where_it_never_was_on_the_first_try() 
     assert!(generalised(&fetch[0].id), "{}", fetch[0].id);
     assert!(generalised(&fetch[1].id), "{}", fetch[1].id);
     assert!(!generalised(&fetch[2].id));
-}
-
-#[test]
-fn a_plan_expects_only_what_a_focused_schema_is_about() {
-    // With `ties: action`, play in scenarios/goals/transfer.dps (seed 1) also learns an empty
-    // grasp at the hole while the cube lay at (1, 3), and a carrying reach whose focused
-    // preconditions do not ask for the cube. Read as whole states, their postconditions
-    // predicted "grasp at the hole, and the cube is at (1, 3)", then "reach: the cube is at the
-    // hole", and the goal stage kept trying that plan until its limit. Now the grasp at the
-    // hole changes only the hand, and the carrying reach is expected only where the cube is
-    // felt in the hand: the fetch stage plans the way there from its first step.
-    let scenario = dps::model::load(std::path::Path::new("scenarios/goals/transfer.dps"))
-        .unwrap_or_else(|d| panic!("{d}"));
-    let mut agent = scenario.agent.clone();
-    agent
-        .readings
-        .set("ties", "action")
-        .unwrap_or_else(|e| panic!("{e:?}"));
-    let options = RunOptions::default();
-    let (_, records) = dps::experiment::sim::simulate(&scenario, agent, None, 1, &options)
-        .unwrap_or_else(|e| panic!("{e}"));
-    let fetch: Vec<&dps::experiment::trace::StepRecord> = records
-        .iter()
-        .filter_map(|r| match r {
-            dps::experiment::trace::Record::Step(s) if s.stage == "fetch" => Some(s),
-            _ => None,
-        })
-        .collect();
-    let actions: Vec<&str> = fetch.iter().map(|s| s.actions[0].as_str()).collect();
-    assert_eq!(actions, ["reach 0 3", "grasp", "reach 3 1", "release"]);
-    assert!(
-        fetch.iter().all(|s| s.success && s.mode == "plan"),
-        "{fetch:?}"
-    );
 }

@@ -3,6 +3,8 @@
 
 #[path = "support/cli.rs"]
 mod support_cli;
+#[path = "support/traced.rs"]
+mod traced;
 use support_cli::dps;
 
 fn trace(args: &[&str], name: &str) -> String {
@@ -96,25 +98,19 @@ fn action_ties_keep_the_first_declared_action_and_vary_its_target() {
 /// `change: exact` every noisy re-perception is an effect, the hole's colour blob (gaze near
 /// 75, 25) included; with `tolerant` only what the reach brought about beyond the noise.
 fn first_learned_effects(change: &str, name: &str) -> Vec<serde_json::Value> {
-    let dir = std::env::temp_dir().join(format!("dps-readings-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(&dir);
-    let path = dir.join(name);
-    let p = path.to_string_lossy().into_owned();
     let set = format!("change={change}");
-    let (code, _, err) = dps(&[
-        "run",
-        "scenarios/experiment-2-icub.dps",
-        "--seed",
-        "1",
-        "--set",
-        &set,
-        "--memory-out",
-        &p,
-        "-q",
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let memory: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let (_, memory) = traced::traced_run(
+        &[
+            "run",
+            "scenarios/experiment-2-icub.dps",
+            "--seed",
+            "1",
+            "--set",
+            &set,
+            "-q",
+        ],
+        name,
+    );
     let first = memory["schemas"]
         .as_array()
         .unwrap()
@@ -131,9 +127,9 @@ fn tolerant_change_keeps_noise_out_of_what_an_action_brought_about() {
     let hole_blob = |e: &serde_json::Value| {
         e["sensor"] == "colour" && e["props"]["gaze_x"].as_f64().is_some_and(|x| x > 60.0)
     };
-    let exact = first_learned_effects("exact", "exact-mem.json");
+    let exact = first_learned_effects("exact", "change-exact");
     assert!(exact.iter().any(hole_blob), "{exact:?}");
-    let tolerant = first_learned_effects("tolerant", "tolerant-mem.json");
+    let tolerant = first_learned_effects("tolerant", "change-tolerant");
     assert!(!tolerant.iter().any(hole_blob), "{tolerant:?}");
     // What the reach did bring about is kept: the hand's new place and the touch.
     assert!(!tolerant.is_empty());

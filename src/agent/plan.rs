@@ -29,6 +29,7 @@ use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
 use super::config::{Conditions, Links};
 use super::schema::{Binding, ChainId, Schema, SchemaId};
+use super::step_hash::{StepMap, StepSet};
 use super::{Agent, Mode, Step, StepKind};
 use crate::body::{ActionCall, Body, BodyError, Observation};
 
@@ -295,7 +296,7 @@ impl Agent {
                     let Some(call) = s.action.instantiate(&b).filter(|c| self.callable(c)) else {
                         break;
                     };
-                    let Some(next) = self.expect(s, &b, &state) else {
+                    let Some(next) = self.expected_after(s, &b, &state) else {
                         break;
                     };
                     state = next.clone();
@@ -321,7 +322,7 @@ impl Agent {
             {
                 continue;
             }
-            let Some(next) = self.expect(s, binding, ws) else {
+            let Some(next) = self.expected_after(s, binding, ws) else {
                 continue;
             };
             if next == ws {
@@ -356,7 +357,12 @@ impl Agent {
     /// postconditions no longer hold it (the cube dropped in the hole, the touch of it), and
     /// writes over the present state what it is about as it is after, and the body. A
     /// generalised schema's focus is its first experience's, so it is predicted as before.
-    fn expect(&self, s: &Schema, b: &Binding, ws: &[Observation]) -> Option<Vec<Observation>> {
+    fn expected_after(
+        &self,
+        s: &Schema,
+        b: &Binding,
+        ws: &[Observation],
+    ) -> Option<Vec<Observation>> {
         if s.pre.is_empty() || s.generalised || self.config.readings.conditions == Conditions::World
         {
             return self.predict(s, b, ws);
@@ -366,27 +372,38 @@ impl Agent {
             .iter()
             .map(|p| p.instantiate(b))
             .collect::<Option<_>>()?;
+        let post_set: StepSet<&Observation> = post.iter().collect();
         let about: Vec<Observation> = s.focus.iter().filter_map(|p| p.instantiate(b)).collect();
-        let mut state = ws.to_vec();
-        for gone in s
+        let about_set: StepSet<&Observation> = about.iter().collect();
+        // How many of each are gone: one observation of the state is taken per mention.
+        let mut gone: StepMap<Observation, usize> = StepMap::default();
+        for o in s
             .pre
             .iter()
             .filter(|p| !p.body)
             .filter_map(|p| p.instantiate(b))
             .chain(about.iter().cloned())
-            .filter(|o| !post.contains(o))
+            .filter(|o| !post_set.contains(o))
         {
-            if let Some(i) = state.iter().position(|o| *o == gone) {
-                state.remove(i);
-            }
+            *gone.entry(o).or_default() += 1;
         }
-        let brought: Vec<&Observation> = post
+        let mut state: Vec<Observation> = Vec::with_capacity(ws.len() + 1);
+        for o in ws {
+            if let Some(n) = gone.get_mut(o).filter(|n| **n > 0) {
+                *n -= 1;
+                continue;
+            }
+            state.push(o.clone());
+        }
+        let present: StepSet<&Observation> = state.iter().collect();
+        let brought: Vec<Observation> = post
             .iter()
-            .filter(|q| (q.body || about.contains(q)) && !state.contains(q))
+            .filter(|q| (q.body || about_set.contains(q)) && !present.contains(q))
+            .cloned()
             .collect();
         // Each replaces the observation of its sensor it shares most values with, among those
         // the schema's postconditions do not hold as they are (those stay); or is added.
-        let mut kept: Vec<bool> = state.iter().map(|o| post.contains(o)).collect();
+        let mut kept: Vec<bool> = state.iter().map(|o| post_set.contains(o)).collect();
         for q in brought {
             let target = state
                 .iter()
@@ -397,11 +414,11 @@ impl Agent {
                 .map(|(i, _)| i);
             match target {
                 Some(i) => {
-                    state[i] = q.clone();
+                    state[i] = q;
                     kept[i] = true;
                 }
                 None => {
-                    state.push(q.clone());
+                    state.push(q);
                     kept.push(true);
                 }
             }
