@@ -191,6 +191,30 @@ fn selection_step(c: &mut Criterion) {
         );
         let _ = a.step(&mut g.clone());
     }
+    // `DPS_BENCH_PROFILE=continue:N`: N steps of continuing play, for an instruction count
+    // (the same steps whatever the build, unlike criterion's iteration count).
+    if let Some(n) = std::env::var("DPS_BENCH_PROFILE")
+        .ok()
+        .and_then(|v| v.strip_prefix("continue:")?.parse::<usize>().ok())
+    {
+        use std::hash::{Hash, Hasher};
+        let (mut a, mut w) = (agent.clone(), g.clone());
+        // A hash of every step as it prints, so that two builds can be seen to play alike.
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        let t = std::time::Instant::now();
+        for _ in 0..n {
+            let st = a.step(&mut w).expect("step");
+            format!("{st:?}").hash(&mut h);
+        }
+        println!(
+            "{n} steps of continuing play: {:?}; {} schemas, {} chains, steps hash {:016x}",
+            t.elapsed(),
+            a.memory().schemas().len(),
+            a.memory().chains().len(),
+            h.finish()
+        );
+        std::process::exit(0);
+    }
     if std::env::var("DPS_BENCH_PROFILE").is_ok() {
         let mut clones: Vec<_> = (0..30).map(|_| (agent.clone(), g.clone())).collect();
         let t = std::time::Instant::now();

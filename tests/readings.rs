@@ -419,3 +419,49 @@ fn bootstrap_runs_habituate_what_they_aim_at_when_bound() {
     let bound = reach_mark("bound", "boot-bound.jsonl");
     assert!(bound.iter().any(|&(n, h)| n < 1.0 && h > 0.0), "{bound:?}");
 }
+
+/// The exploit stage's first step, as a trace record.
+fn first_exploit_step(text: &str) -> serde_json::Value {
+    text.lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .find(|r| r["type"] == "step" && r["stage"] == "exploit")
+        .unwrap_or_default()
+}
+
+/// Experiment 2 with a blue ball, seed 13: in play the ball was carried to the hole and left
+/// there, so every schema learned after that remembers it at the hole. After the reset it lies
+/// at (0, 4) again. Under `success: post` the drop chain's first reach fails on that bystander
+/// and the chain stops; under `success: chains` each member did what it is about (the hand at
+/// the cube, the cube held, carried, gone), the chain goes on, and the cube is dropped in that
+/// one execution. Each member still counts as a failure for its own record (`S_r`).
+#[test]
+fn chains_go_on_past_a_bystander_their_members_remember_elsewhere() {
+    let world = "scenarios/suite/exp2-one-toy.dps";
+    let post = first_exploit_step(&trace(
+        &["run", world, "--seed", "13", "--set", "success=post"],
+        "success-post",
+    ));
+    assert_eq!(post["kind"], "chain");
+    assert_eq!(post["success"], false);
+    assert_eq!(post["actions"].as_array().map(Vec::len), Some(1));
+    let chains = first_exploit_step(&trace(
+        &["run", world, "--seed", "13", "--set", "success=chains"],
+        "success-chains",
+    ));
+    assert_eq!(chains["kind"], "chain");
+    let actions: Vec<String> = chains["actions"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|a| a.as_str().map(String::from))
+        .collect();
+    assert_eq!(actions, ["reach 1 3", "grasp", "reach 3 1", "release"]);
+    assert!(chains["world"].get("cube").is_none(), "{}", chains["world"]);
+    let members = chains["members"].as_array().cloned().unwrap_or_default();
+    assert_eq!(members.len(), 4);
+    assert!(
+        members
+            .iter()
+            .all(|m| m["ran"] == true && m["success"] == false)
+    );
+}

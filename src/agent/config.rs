@@ -328,6 +328,10 @@ switch! {
         /// (a schema without effects, a bootstrap one, is checked on its postconditions).
         /// A bystander that is different now does not make it fail.
         Effects = "effects",
+        /// `post` for the schema's own record (`S_r`, and what is learned), `effects` for
+        /// whether a chain reflex goes on after it (section 2.2.1): a chain is not stopped by a
+        /// bystander its member's whole-world postconditions remember elsewhere.
+        Chains = "chains",
     }
 }
 

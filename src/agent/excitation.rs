@@ -202,6 +202,9 @@ pub fn similarity(
     }
 }
 
+/// Action → (an object outside the world state → novelty and habituation).
+type ForeignMemo = StepMap<String, StepMap<Observation, (f64, f64)>>;
+
 /// Action → (canonical position → novelty and habituation).
 type NovHabMemo = std::collections::HashMap<String, Vec<Option<(f64, f64)>>>;
 
@@ -215,6 +218,10 @@ pub struct StepCache {
     canon: std::cell::OnceCell<Vec<u32>>,
     /// Action → (first position → novelty and habituation).
     nov_hab: std::cell::RefCell<NovHabMemo>,
+    /// Action → (an object not in the world state → novelty and habituation): a chain
+    /// member's focus objects are instantiated from its patterns, and thousands of chains
+    /// share a few members' foci (issue 9).
+    foreign: std::cell::RefCell<ForeignMemo>,
 }
 
 impl StepCache {
@@ -259,7 +266,24 @@ pub struct Ctx<'a> {
 /// counted as `readings.keys` says, averaged over the keys (`feature`: over its properties).
 fn novelty_habituation(ctx: &Ctx<'_>, rho: &Observation, action: &str) -> (f64, f64) {
     let Some(c) = ctx.cache.canonical(ctx.ws, rho) else {
-        return novelty_habituation_of(ctx, rho, action);
+        // Eqs. 2–5 read the object's content only (its keys), so equal objects share one.
+        if let Some(&v) = ctx
+            .cache
+            .foreign
+            .borrow()
+            .get(action)
+            .and_then(|m| m.get(rho))
+        {
+            return v;
+        }
+        let v = novelty_habituation_of(ctx, rho, action);
+        ctx.cache
+            .foreign
+            .borrow_mut()
+            .entry(action.to_string())
+            .or_default()
+            .insert(rho.clone(), v);
+        return v;
     };
     if let Some(Some(v)) = ctx.cache.nov_hab.borrow().get(action).map(|v| v[c]) {
         return v;

@@ -168,7 +168,7 @@ impl From<MemoryData> for Memory {
             d.programs
                 .into_iter()
                 .filter(|(c, spans)| {
-                    chains.by_id.get(c).is_some_and(|c| {
+                    chains.get(*c).is_some_and(|c| {
                         spans.iter().all(|&(s, l)| {
                             l > 1 && u64::from(s) + u64::from(l) <= c.members.len() as u64
                         })
@@ -359,7 +359,7 @@ impl Memory {
             .programs
             .spans
             .iter()
-            .filter(|(c, _)| self.chains.by_id.contains_key(c))
+            .filter(|(c, _)| self.chains.contains(**c))
             .collect();
         if !programs.is_empty() {
             st.serialize_field("programs", &programs)?;
@@ -413,11 +413,13 @@ pub(crate) struct Index {
     /// The pre/post graph: an edge s → t when s's postconditions entail t's preconditions,
     /// weighted with the link's share of a chain's `Diff`, so chain bookkeeping is a sum.
     pub(crate) graph: DiGraph<SchemaId, ChainStatics>,
-    /// Members → the chain and the last step a path search found it in (the chain store
-    /// forgets the never-run chains found longest ago first). Looked up for every path a step
-    /// finds (thousands), so it takes the step's fast hasher and holds what the lookup
-    /// updates; iterated only to forget, where the order is by (step, id).
-    pub(crate) chain_by_members: super::step_hash::StepMap<Vec<SchemaId>, (ChainId, u64)>,
+    /// Counts the changes to `graph` (every edge added, every rebuild): the agent keeps each
+    /// start's path search while it stays the same (`path_cache.rs`).
+    pub(crate) links_version: u64,
+    /// Members → the chain (the store keeps when each was last found). Looked up for every
+    /// new path a step finds, so it takes the step's fast hasher; iterated only to forget,
+    /// where the order is by (step, id).
+    pub(crate) chain_by_members: super::step_hash::StepMap<Vec<SchemaId>, ChainId>,
     /// Concrete non-bootstrap schemas by (action name, shape), for generalisation.
     pub(crate) by_shape: BTreeMap<String, Vec<SchemaId>>,
     /// Generalised schemas by shape, so the same generalisation is formed once.
@@ -426,14 +428,28 @@ pub(crate) struct Index {
 
 /// The chains the agent holds, by id. Ids are never reused: a forgotten chain found again is
 /// a new chain. Iterates in id order (outputs and snapshots depend on it).
+///
+/// A vector in id order with a hashed id → position index: a selection step looks up every
+/// chain it finds (thousands) more than once, and an ordered map of 20,000 chains was a tenth
+/// of a step in cache misses (issue 9). New chains get the highest id, so they are appended;
+/// forgetting removes many at once and rebuilds the index.
 #[derive(Clone, Debug, Default)]
 pub struct ChainStore {
-    by_id: BTreeMap<ChainId, Chain>,
+    /// The chains, in id order.
+    list: Vec<Chain>,
+    /// When a path search last found each chain (by position in `list`; 0: not since it was
+    /// loaded). The chain store forgets the never-run chains found longest ago first.
+    seen: Vec<u64>,
+    /// Id → position in `list`.
+    at: super::step_hash::StepMap<ChainId, u32>,
     /// The next id to hand out.
     next: u32,
     /// The size at which the next sweep of never-run chains runs (0 at first: the first new
     /// chain sweeps, with nothing to forget, and sets it from the readings).
     high_water: usize,
+    /// How many sweeps forgot something: the ids a step found stay held while this stays
+    /// the same (the agent's kept searches, `path_cache.rs`).
+    forgotten: u64,
 }
 
 impl ChainStore {
@@ -449,30 +465,95 @@ impl ChainStore {
         let next = chains.last().map_or(0, |c| c.id.0 + 1);
         let mut store = ChainStore {
             next,
+            seen: vec![0; chains.len()],
+            list: chains,
             ..ChainStore::default()
         };
-        for c in chains {
-            store.by_id.insert(c.id, c);
-        }
+        store.reindex();
         store
+    }
+
+    /// Rebuilds the id → position index from `list`.
+    fn reindex(&mut self) {
+        self.at.clear();
+        self.at.reserve(self.list.len());
+        for (i, c) in self.list.iter().enumerate() {
+            self.at.insert(c.id, i as u32);
+        }
     }
 
     #[cfg(test)]
     fn into_vec(self) -> Vec<Chain> {
-        self.by_id.into_values().collect()
+        self.list
     }
 
     /// The chains, in id order.
     pub fn iter(&self) -> impl Iterator<Item = &Chain> {
-        self.by_id.values()
+        self.list.iter()
     }
 
     pub fn len(&self) -> usize {
-        self.by_id.len()
+        self.list.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.by_id.is_empty()
+        self.list.is_empty()
+    }
+
+    /// The chain with this id, if it is held.
+    fn get(&self, id: ChainId) -> Option<&Chain> {
+        self.list.get(*self.at.get(&id)? as usize)
+    }
+
+    fn get_mut(&mut self, id: ChainId) -> Option<&mut Chain> {
+        self.list.get_mut(*self.at.get(&id)? as usize)
+    }
+
+    fn contains(&self, id: ChainId) -> bool {
+        self.at.contains_key(&id)
+    }
+
+    /// Appends a new chain; its id is the highest (`next` handed it out).
+    fn push(&mut self, c: Chain, seen: u64) {
+        self.at.insert(c.id, self.list.len() as u32);
+        self.list.push(c);
+        self.seen.push(seen);
+    }
+
+    /// Notes that a path search found chain `id` in step `now`.
+    pub(crate) fn see(&mut self, id: ChainId, now: u64) {
+        if let Some(&i) = self.at.get(&id) {
+            self.seen[i as usize] = now;
+        }
+    }
+
+    /// When a path search last found chain `id`.
+    fn seen(&self, id: ChainId) -> Option<u64> {
+        Some(self.seen[*self.at.get(&id)? as usize])
+    }
+
+    /// See `forgotten`.
+    pub(crate) fn epoch(&self) -> u64 {
+        self.forgotten
+    }
+
+    /// Removes these chains (in one pass, then the index is rebuilt); returns them.
+    fn remove_all(&mut self, ids: &std::collections::BTreeSet<ChainId>) -> Vec<Chain> {
+        let mut gone = Vec::with_capacity(ids.len());
+        let (list, seen) = (
+            std::mem::take(&mut self.list),
+            std::mem::take(&mut self.seen),
+        );
+        for (c, t) in list.into_iter().zip(seen) {
+            if ids.contains(&c.id) {
+                gone.push(c);
+            } else {
+                self.list.push(c);
+                self.seen.push(t);
+            }
+        }
+        self.reindex();
+        gone
     }
 
     /// Chains ever handed an id (kept or forgotten): how many paths the agent has found.
@@ -483,9 +564,9 @@ impl ChainStore {
 
 impl<'a> IntoIterator for &'a ChainStore {
     type Item = &'a Chain;
-    type IntoIter = std::collections::btree_map::Values<'a, ChainId, Chain>;
+    type IntoIter = std::slice::Iter<'a, Chain>;
     fn into_iter(self) -> Self::IntoIter {
-        self.by_id.values()
+        self.list.iter()
     }
 }
 
@@ -529,7 +610,11 @@ impl Memory {
     fn reindex_filed(&mut self, matcher: Matcher, filings: Option<(Vec<Filing>, bool)>) {
         use rayon::prelude::*;
         self.matcher = matcher;
-        self.index = Index::default();
+        let version = self.index.links_version + 1;
+        self.index = Index {
+            links_version: version,
+            ..Index::default()
+        };
         let n = self.schemas.len();
         // What each schema is filed under depends on it alone: worked out on every core (or
         // while the memory was read), then filed in id order (the lists and the choice of
@@ -568,9 +653,7 @@ impl Memory {
             }
         }
         for c in &self.chains {
-            self.index
-                .chain_by_members
-                .insert(c.members.clone(), (c.id, 0));
+            self.index.chain_by_members.insert(c.members.clone(), c.id);
         }
     }
 
@@ -601,17 +684,17 @@ impl Memory {
     /// A chain the agent holds: one found this step or one that has run. A forgotten id is a
     /// bug in the caller (ids come from `chain_for` in the same step).
     pub fn chain(&self, id: ChainId) -> &Chain {
-        &self.chains.by_id[&id]
+        &self.chains.list[self.chains.at[&id] as usize]
     }
 
     /// A chain by id, if it is still held (a never-run chain may have been forgotten).
     pub fn get_chain(&self, id: ChainId) -> Option<&Chain> {
-        self.chains.by_id.get(&id)
+        self.chains.get(id)
     }
 
     /// A chain to update, if it is still held (ids handed out this step always are).
     pub(crate) fn chain_mut(&mut self, id: ChainId) -> Option<&mut Chain> {
-        self.chains.by_id.get_mut(&id)
+        self.chains.get_mut(id)
     }
 
     pub fn stat(&self, key: &StatKey) -> Option<&Stat> {
@@ -761,12 +844,14 @@ impl Memory {
         let me = NodeIndex::new(id.0 as usize);
         for (t, w) in outs {
             self.index.graph.add_edge(me, NodeIndex::new(t as usize), w);
+            self.index.links_version += 1;
         }
         for src in ins {
             let w = ChainStatics::of(&[self.schema(SchemaId(src)), self.schema(id)]);
             self.index
                 .graph
                 .add_edge(NodeIndex::new(src as usize), me, w);
+            self.index.links_version += 1;
         }
     }
 
@@ -863,6 +948,7 @@ impl Memory {
                 NodeIndex::new(b.0 as usize),
                 w,
             );
+            self.index.links_version += 1;
         }
     }
 
@@ -945,17 +1031,21 @@ impl Memory {
     /// `readings.chain_store`, those found longest ago are forgotten (docs/model.md).
     pub(crate) fn chain_for(&mut self, members: &[SchemaId]) -> ChainId {
         let now = self.time + 1;
-        if let Some((c, seen)) = self.index.chain_by_members.get_mut(members) {
-            *seen = now;
-            return *c;
+        if let Some(&c) = self.index.chain_by_members.get(members) {
+            self.chains.see(c, now);
+            return c;
         }
-        if self.chains.by_id.len() >= self.chains.high_water {
+        self.new_chain(members, now)
+    }
+
+    /// Registers a chain with these members (not yet held), found in step `now`.
+    pub(crate) fn new_chain(&mut self, members: &[SchemaId], now: u64) -> ChainId {
+        if self.chains.len() >= self.chains.high_water {
             self.forget_chains(now);
         }
         let id = ChainId(self.chains.next);
         self.chains.next += 1;
-        self.chains.by_id.insert(
-            id,
+        self.chains.push(
             Chain {
                 id,
                 members: members.to_vec(),
@@ -965,10 +1055,9 @@ impl Memory {
                 motor: false,
                 failed_at: None,
             },
+            now,
         );
-        self.index
-            .chain_by_members
-            .insert(members.to_vec(), (id, now));
+        self.index.chain_by_members.insert(members.to_vec(), id);
         id
     }
 
@@ -977,24 +1066,30 @@ impl Memory {
     /// the sorting is paid once per many new chains.
     fn forget_chains(&mut self, now: u64) {
         let limit = self.readings.chain_store.max(1) as usize;
-        let by_id = &self.chains.by_id;
+        let chains = &self.chains;
         let mut unrun: Vec<(u64, ChainId)> = self
             .index
             .chain_by_members
             .values()
-            .filter(|(c, seen)| *seen < now && by_id.get(c).is_some_and(|c| c.activations == 0))
-            .map(|&(c, seen)| (seen, c))
+            .filter_map(|&c| {
+                let seen = chains.seen(c)?;
+                let never_run = chains.get(c).is_some_and(|c| c.activations == 0);
+                (seen < now && never_run).then_some((seen, c))
+            })
             .collect();
         let keep = limit - limit / 10;
         if unrun.len() > keep {
             unrun.sort_unstable();
-            for (_, id) in &unrun[..unrun.len() - keep] {
-                if let Some(c) = self.chains.by_id.remove(id) {
-                    self.index.chain_by_members.remove(&c.members);
-                }
+            let ids: BTreeSet<ChainId> = unrun[..unrun.len() - keep]
+                .iter()
+                .map(|&(_, id)| id)
+                .collect();
+            for c in self.chains.remove_all(&ids) {
+                self.index.chain_by_members.remove(&c.members);
             }
+            self.chains.forgotten += 1;
         }
-        self.chains.high_water = self.chains.by_id.len() + limit / 10 + 1;
+        self.chains.high_water = self.chains.len() + limit / 10 + 1;
         self.chains.high_water = self.chains.high_water.max(limit);
     }
 
@@ -1582,7 +1677,7 @@ mod tests {
         assert!(m.get_chain(ran).is_some(), "a chain that ran is kept");
         assert_eq!(m.chains().found(), 41);
         // The newest are the ones kept.
-        let newest = m.index.chain_by_members.get(&path(410)).map(|&(c, _)| c);
+        let newest = m.index.chain_by_members.get(&path(410)).copied();
         assert_eq!(newest, Some(ChainId(40)));
         assert!(!m.index.chain_by_members.contains_key(&path(20)));
         // Ids are never reused: found again, a forgotten path is a new chain.

@@ -18,6 +18,7 @@ mod hierarchy;
 mod json_split;
 mod links;
 pub mod memory;
+mod path_cache;
 pub mod plan;
 #[cfg(test)]
 mod reference;
@@ -39,6 +40,7 @@ use config::{
 use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
+use path_cache::{Found, PathCache, Paths};
 use schema::{ActionTemplate, Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId};
 use step_hash::{StepMap, StepSet};
 
@@ -129,6 +131,9 @@ pub struct Agent {
     /// not instantiated and checked again every step (issue 9). Filled by `cache_fixed_calls`;
     /// a schema not yet in it is instantiated as before.
     fixed_calls: FixedCalls,
+    /// Each start's chain search, kept while the graph and the kept chains stay the same
+    /// (`path_cache.rs`); not saved.
+    paths: PathCache,
 }
 
 /// A selectable thing in one step.
@@ -217,27 +222,6 @@ fn holds_exactly(pats: &[Pattern], ws: &[Observation]) -> bool {
             _ => false,
         }
     })
-}
-
-/// The paths a chain search found, in order, in one buffer (a step finds up to
-/// `chain_budget` of them: one allocation each was a tenth of the search).
-#[derive(Default)]
-struct Paths {
-    flat: Vec<SchemaId>,
-    /// Each path's range in `flat`, and the sum of its link weights.
-    spans: Vec<(usize, usize, ChainStatics)>,
-}
-
-impl Paths {
-    fn len(&self) -> usize {
-        self.spans.len()
-    }
-
-    fn push(&mut self, path: &[SchemaId], sum: ChainStatics) {
-        let from = self.flat.len();
-        self.flat.extend_from_slice(path);
-        self.spans.push((from, self.flat.len(), sum));
-    }
 }
 
 /// See `Agent::fixed_calls`: the calls by schema id, and how many schemas have been looked at.
@@ -369,6 +353,7 @@ impl Agent {
             ran_actions,
             last_described: None,
             fixed_calls: FixedCalls::default(),
+            paths: PathCache::default(),
         };
         if agent.memory.schemas.is_empty() {
             for b in agent.config.bootstrap.clone() {
@@ -422,7 +407,7 @@ impl Agent {
         let now = self.memory.time + 1;
         self.memory.count_perceived(&ws);
         self.memory.set_context(&ws);
-        let mut scored = self.score_all(&ws, now);
+        let scored = self.score_all(&ws, now);
         let win = match self.config.readings.ties {
             Ties::Age => winner(&scored, None),
             Ties::Random => winner(&scored, Some(tie_seed(self.config.seed, now))),
@@ -434,8 +419,8 @@ impl Agent {
         };
         let chosen = scored[win].pick.clone();
         let excitation = scored[win].scores.excitation;
-        order(&mut scored);
-        let candidates = self.candidates(&scored);
+        let n = self.config.trace_candidates.unwrap_or(usize::MAX);
+        let candidates = self.candidates(&scored, &order(&scored, n));
         let mut members = Vec::new();
         let result = match chosen {
             Pick::Schema { id, binding, call } => {
@@ -505,7 +490,7 @@ impl Agent {
 
     /// Score every applicable schema and every chain starting from one (Alg. 1 and 2).
     fn score_all(&mut self, ws: &[Observation], now: u64) -> Vec<Scored> {
-        let mut out = Vec::new();
+        let mut out: Vec<Scored> = Vec::new();
         self.cache_fixed_calls();
         let candidates = self.memory.candidates_for(ws, true);
         let applicable = self.applicable_among(ws, &candidates);
@@ -525,6 +510,7 @@ impl Agent {
         let mut chain_ids = self.find_chains(&starts, first_links, now);
         chain_ids.extend(self.find_chains_of_chains(&starts, now));
         let general = self.bound_general_chains(ws);
+        out.reserve(chain_ids.len() + applicable.len() + general.len());
         // A fixed call is the one `fixed_calls` holds: borrowed now, cloned only if it is
         // scored (issue 9: thousands of bootstrap reaches a step). Every applicable schema
         // has a call (`applicable_among`), so this keeps `aimed`'s order.
@@ -848,7 +834,9 @@ impl Agent {
         ws: &[Observation],
         candidates: &[u32],
     ) -> Vec<(SchemaId, Binding, Option<ActionCall>)> {
-        let mut out = Vec::new();
+        // Mostly one entry per candidate (thousands of bootstrap reaches): grown, the list
+        // was copied a dozen times a step.
+        let mut out = Vec::with_capacity(candidates.len());
         for &sid in candidates {
             if let Some(call) = self.fixed_calls.get(SchemaId(sid)) {
                 if call.is_some() {
@@ -1089,41 +1077,84 @@ impl Agent {
     fn find_chains(
         &mut self,
         applicable: &[SchemaId],
-        first_links: StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>>,
+        mut first_links: StepMap<SchemaId, Vec<(SchemaId, ChainStatics)>>,
         now: u64,
     ) -> Vec<(ChainId, ChainStatics)> {
         let limit = self.config.chain_limit;
-        let mut paths = Paths::default();
         let starts: BTreeSet<SchemaId> = applicable
             .iter()
             .filter(|id| !self.memory.schema(**id).generalised)
             .copied()
             .collect();
         let budget = self.config.readings.chain_budget as usize;
+        let mut cache = std::mem::take(&mut self.paths);
+        cache.check((
+            self.memory.index.links_version,
+            self.memory.chains.epoch(),
+            limit,
+        ));
+        // The starts searched from, in order, with how many of their paths the budget keeps
+        // and whether their chains are known from an earlier step.
+        let mut used: Vec<(SchemaId, usize, bool)> = Vec::new();
         if limit >= 2 {
             let mut links: StepMap<SchemaId, std::rc::Rc<[(SchemaId, ChainStatics)]>> =
                 StepMap::default();
-            // A bootstrap start's links from the present state (`bootstrap_links: predicted`)
-            // join its graph links; a bootstrap schema is never a later member (nothing links
-            // to a schema without preconditions), so they hold for the first step only.
-            for (s, mut extra) in first_links {
-                extra.extend(self.memory.links(s));
-                extra.sort_unstable_by_key(|(t, _)| *t);
-                extra.dedup_by_key(|(t, _)| *t);
-                links.insert(s, extra.into());
-            }
+            let mut total = 0;
+            let mut path = Vec::with_capacity(limit);
             for s in starts {
-                if paths.len() >= budget {
+                if total >= budget {
                     break;
                 }
-                let mut path = vec![s];
-                self.extend_paths(
-                    &mut path,
-                    ChainStatics::default(),
-                    (limit, budget),
-                    &mut links,
-                    &mut paths,
-                );
+                let left = budget - total;
+                // A bootstrap start's links from the present state (`bootstrap_links:
+                // predicted`) join its graph links; a bootstrap schema is never a later member
+                // (nothing links to a schema without preconditions), so they hold for the
+                // first step only, and a search from another start never reads them.
+                let own = first_links.remove(&s).map(|mut extra| {
+                    extra.extend(self.memory.links(s));
+                    extra.sort_unstable_by_key(|(t, _)| *t);
+                    extra.dedup_by_key(|(t, _)| *t);
+                    extra
+                });
+                let kept = cache.find(s, &own, left);
+                if !kept {
+                    let mut found = Paths::default();
+                    if let Some(own) = &own {
+                        links.insert(s, own.as_slice().into());
+                    }
+                    path.clear();
+                    path.push(s);
+                    self.extend_paths(
+                        &mut path,
+                        ChainStatics::default(),
+                        (limit, left),
+                        &mut links,
+                        &mut found,
+                    );
+                    // Most starts (the bootstrap reaches aimed at nothing) lead nowhere:
+                    // searching them again costs less than keeping that.
+                    if found.len() == 0 && own.is_none() {
+                        continue;
+                    }
+                    let complete = found.len() < left;
+                    cache.insert(
+                        s,
+                        Found {
+                            own,
+                            paths: found,
+                            chains: Vec::new(),
+                            complete,
+                            used: now,
+                        },
+                    );
+                }
+                let Some(f) = cache.front(s) else {
+                    continue;
+                };
+                f.used = now;
+                let n = f.paths.len().min(left);
+                used.push((s, n, kept));
+                total += n;
             }
         }
         // A failure rules out the chain (or, `failure: actions`, every chain with its actions)
@@ -1133,25 +1164,58 @@ impl Agent {
         self.failed_actions.retain(|_, f| recent(*f));
         let by_actions =
             self.config.readings.failure == Failure::Actions && !self.failed_actions.is_empty();
-        let mut ids = Vec::with_capacity(paths.len());
-        for &(from, to, st) in &paths.spans {
-            let p = &paths.flat[from..to];
-            let c = self.memory.chain_for(p);
-            if self.memory.chain(c).failed_at.is_some_and(recent) {
+        let epoch = self.memory.chains.epoch();
+        let mut ids = Vec::with_capacity(used.iter().map(|u| u.1).sum());
+        for &(s, n, kept) in &used {
+            let Some(f) = cache.front(s) else {
                 continue;
-            }
-            if by_actions {
-                let key: Vec<ActionTemplate> = p
-                    .iter()
-                    .map(|m| self.memory.schema(*m).action.clone())
-                    .collect();
-                if self.failed_actions.get(&key).is_some_and(|f| recent(*f)) {
+            };
+            for i in 0..n {
+                let (p, st) = f.paths.get(i);
+                // A kept search's chains are the ones looking its paths up would find, while
+                // no chain has been forgotten (a new chain found earlier in this step may
+                // have swept some).
+                let c = match f.chains.get(i) {
+                    Some(&c) if kept && self.memory.chains.epoch() == epoch => {
+                        self.memory.chains.see(c, now);
+                        c
+                    }
+                    _ => self.memory.chain_for(p),
+                };
+                if i < f.chains.len() {
+                    f.chains[i] = c;
+                } else {
+                    f.chains.push(c);
+                }
+                if self.memory.chain(c).failed_at.is_some_and(recent) {
                     continue;
                 }
+                if by_actions && self.failed_by_actions(p) {
+                    continue;
+                }
+                ids.push((c, st));
             }
-            ids.push((c, st));
         }
+        // A sweep in this step may have forgotten chains that searches not used up to their
+        // end name: those are searched again.
+        if self.memory.chains.epoch() != epoch {
+            cache.by_start.clear();
+        }
+        cache.drop_unused(now);
+        self.paths = cache;
         ids
+    }
+
+    /// `failure: actions`: whether a chain of these members has the action sequence of a chain
+    /// that failed recently (`failed_actions` holds only those); compared in place, without
+    /// building the sequence (one per path found).
+    fn failed_by_actions(&self, members: &[SchemaId]) -> bool {
+        self.failed_actions.keys().any(|k| {
+            k.len() == members.len()
+                && k.iter()
+                    .zip(members)
+                    .all(|(a, m)| *a == self.memory.schema(*m).action)
+        })
     }
 
     /// `bootstrap_links: predicted`: for each applicable bootstrap schema aimed at an object,
@@ -1282,11 +1346,11 @@ impl Agent {
         }
     }
 
-    fn candidates(&self, scored: &[Scored]) -> Vec<Candidate> {
-        let n = self.config.trace_candidates.unwrap_or(usize::MAX);
-        scored
+    /// The trace's candidates: `scored` in the order `order` gives.
+    fn candidates(&self, scored: &[Scored], order: &[u32]) -> Vec<Candidate> {
+        order
             .iter()
-            .take(n)
+            .map(|&i| &scored[i as usize])
             .map(|s| {
                 let (id, kind, actions) = match &s.pick {
                     Pick::Schema { id, call, .. } => {
@@ -1416,7 +1480,11 @@ impl Agent {
                     learned.extend(l);
                     before = after;
                     outcomes[i].success = Some(success);
-                    if !success {
+                    let s = self.memory.schema(*m);
+                    let goes_on = success
+                        || (self.config.readings.success == Success::Chains
+                            && self.came_about(s, &binding, &before, true));
+                    if !goes_on {
                         ok = false;
                         return Ok(());
                     }
@@ -1492,6 +1560,23 @@ impl Agent {
         self.last_described = described;
     }
 
+    /// Whether what `s` predicts came about in `after`: its effects (`by_effects`, for a
+    /// schema that has any: `success: effects`, and a chain's going on under `chains`), else
+    /// its postconditions.
+    fn came_about(
+        &self,
+        s: &Schema,
+        binding: &Binding,
+        after: &[Observation],
+        by_effects: bool,
+    ) -> bool {
+        if by_effects && !s.effects.is_empty() {
+            self.effects_came_about(s, binding, after)
+        } else {
+            holds_exactly(&s.post, after) || self.matcher.satisfied(&s.post, after, binding)
+        }
+    }
+
     /// `success: effects`: what schema `s` brought about when it was learned came about again
     /// in `after`, and the objects of its preconditions that it changed or removed are gone.
     fn effects_came_about(&self, s: &Schema, binding: &Binding, after: &[Observation]) -> bool {
@@ -1515,12 +1600,10 @@ impl Agent {
         now: u64,
     ) -> (bool, Vec<SchemaId>) {
         let s = self.memory.schema(id);
-        let success = match self.config.readings.success {
-            // What it brought about came about again, and what it changed or removed is gone
-            // (docs/model.md, "Success"); a bystander that differs is no failure.
-            Success::Effects if !s.effects.is_empty() => self.effects_came_about(s, binding, after),
-            _ => holds_exactly(&s.post, after) || self.matcher.satisfied(&s.post, after, binding),
-        };
+        // Under `effects`, what it brought about came about again and what it changed or
+        // removed is gone (docs/model.md, "Success"): a bystander that differs is no failure.
+        let by_effects = self.config.readings.success == Success::Effects;
+        let success = self.came_about(s, binding, after, by_effects);
         // The schema's focus as observed afterwards: it appeared in a schema (eq. 3).
         let mut featured: Vec<Observation> = after
             .iter()
@@ -1543,8 +1626,8 @@ impl Agent {
             // are one thing perceived twice: neither changed. Only the inexact ones are
             // compared, so a noise-free world compares nothing.
             let (was, now) = (vanished.clone(), appeared.clone());
-            appeared.retain(|o| !was.iter().any(|b| self.matcher.alike(o, b)));
-            vanished.retain(|o| !now.iter().any(|a| self.matcher.alike(o, a)));
+            appeared = self.matcher.without_alike(&now, &was);
+            vanished = self.matcher.without_alike(&was, &now);
         }
         let unpredicted = appeared.iter().any(|o| {
             !s.post
@@ -1828,20 +1911,52 @@ fn seeded_pick(equals: &[usize], seed: u64) -> Option<usize> {
         .copied()
 }
 
-/// Most excited first; ties as [`winner`] breaks them, so the list reads top-down.
-fn order(scored: &mut [Scored]) {
-    scored.sort_by(|a, b| {
-        let ea = a.scores.excitation;
-        let eb = b.scores.excitation;
-        if (ea - eb).abs() > TIE {
-            return eb.total_cmp(&ea);
-        }
-        let ka = matches!(a.pick, Pick::Chain { .. });
-        let kb = matches!(b.pick, Pick::Chain { .. });
-        kb.cmp(&ka)
-            .then(b.len.cmp(&a.len))
-            .then_with(|| pick_key(&a.pick).cmp(&pick_key(&b.pick)))
-    });
+/// The positions of the first `n` of `scored`, most excited first; ties as [`winner`] breaks
+/// them, so the list reads top-down.
+///
+/// "Within [`TIE`]" is not transitive (a ≈ b and b ≈ c while a and c are apart), so it cannot
+/// be a sort comparator: the standard sort may panic on such an order. The positions are
+/// sorted by excitation alone, then cut into runs whose members are within `TIE` of the run's
+/// first (most excited) one, as [`winner`] measures equals, and each run is put in tie order.
+/// Positions are sorted, not the candidates (moving thousands of candidates through a sort
+/// was a tenth of a step, issue 9), and when the trace lists only `n`, only the candidates
+/// that can be among the first `n` are: those at least as excited as the `n`-th, less `TIE`
+/// (every run that reaches the `n`-th lies among them).
+fn order(scored: &[Scored], n: usize) -> Vec<u32> {
+    let ex = |i: u32| scored[i as usize].scores.excitation;
+    let by_excitation = |i: &u32, j: &u32| ex(*j).total_cmp(&ex(*i)).then(i.cmp(j));
+    let mut at: Vec<u32> = (0..scored.len() as u32).collect();
+    if n == 0 {
+        return Vec::new();
+    }
+    if n < at.len() {
+        at.select_nth_unstable_by(n - 1, by_excitation);
+        let floor = ex(at[n - 1]) - TIE;
+        let mut kept = at[..n].to_vec();
+        kept.extend(at[n..].iter().copied().filter(|&i| ex(i) >= floor));
+        at = kept;
+    }
+    at.sort_unstable_by(by_excitation);
+    let mut start = 0;
+    while start < at.len() {
+        let top = ex(at[start]);
+        let end = at[start..]
+            .iter()
+            .position(|&i| (top - ex(i)).abs() > TIE)
+            .map_or(at.len(), |k| start + k);
+        at[start..end].sort_unstable_by(|&i, &j| {
+            let (a, b) = (&scored[i as usize], &scored[j as usize]);
+            let ka = matches!(a.pick, Pick::Chain { .. });
+            let kb = matches!(b.pick, Pick::Chain { .. });
+            kb.cmp(&ka)
+                .then(b.len.cmp(&a.len))
+                .then_with(|| pick_key(&a.pick).cmp(&pick_key(&b.pick)))
+                .then(i.cmp(&j))
+        });
+        start = end;
+    }
+    at.truncate(n);
+    at
 }
 
 fn pick_key(p: &Pick) -> (u32, Option<&Binding>) {
@@ -1857,4 +1972,73 @@ fn location_props(spec: &BodySpec) -> BTreeSet<String> {
         .iter()
         .flat_map(|a| a.params.iter().map(|p| p.name.clone()))
         .collect()
+}
+
+#[cfg(test)]
+mod order_tests {
+    use super::*;
+
+    fn chain(id: u32, excitation: f64, len: usize) -> Scored {
+        Scored {
+            pick: Pick::Chain {
+                id: ChainId(id),
+                bound: None,
+            },
+            scores: Scores {
+                excitation,
+                ..Scores::default()
+            },
+            len,
+        }
+    }
+
+    fn ids(scored: &[Scored]) -> Vec<u32> {
+        scored
+            .iter()
+            .map(|s| match s.pick {
+                Pick::Chain { id, .. } => id.0,
+                Pick::Schema { id, .. } => id.0,
+            })
+            .collect()
+    }
+
+    /// Excitations 0.5, 0.5 + 0.8 TIE, 0.5 + 1.6 TIE: each is within TIE of the next but the
+    /// ends are not, which a comparator cannot express. The runs are cut from the top: the two
+    /// highest tie (the longer chain first), the lowest stands alone.
+    #[test]
+    fn near_ties_that_do_not_chain_are_ordered_from_the_most_excited() {
+        let scored: Vec<Scored> = (0..40)
+            .map(|i| chain(i, 0.5 + f64::from(i % 3) * 0.8 * TIE, 1 + (i as usize % 5)))
+            .collect();
+        let at = order(&scored, scored.len());
+        // The first n alone are the first n of the whole order, for every n.
+        for n in 0..=scored.len() {
+            assert_eq!(order(&scored, n), at[..n], "n = {n}");
+        }
+        let scored: Vec<Scored> = at
+            .iter()
+            .map(|&i| {
+                let s = &scored[i as usize];
+                chain(ids(std::slice::from_ref(s))[0], s.scores.excitation, s.len)
+            })
+            .collect();
+        let top = 0.5 + 1.6 * TIE;
+        for w in scored.windows(2) {
+            assert!(w[0].scores.excitation + TIE >= w[1].scores.excitation);
+        }
+        let first_run = scored
+            .iter()
+            .take_while(|s| (top - s.scores.excitation).abs() <= TIE)
+            .count();
+        // ids ≡ 2 and ≡ 1 (mod 3) are within TIE of the top: 13 + 13 of the 40.
+        assert_eq!(first_run, 26);
+        for w in scored[..first_run].windows(2) {
+            assert!(w[0].len >= w[1].len, "{:?}", ids(&scored));
+        }
+        assert!(
+            scored[first_run..]
+                .iter()
+                .all(|s| s.scores.excitation == 0.5)
+        );
+    }
 }

@@ -189,8 +189,8 @@ impl Agent {
                         || ((c.1 - b.1).abs() <= TIE
                             && (c.0.len() > b.0.len()
                                 || (c.0.len() == b.0.len()
-                                    && self.memory.index.chain_by_members[&c.0].0
-                                        < self.memory.index.chain_by_members[&b.0].0)))
+                                    && self.memory.index.chain_by_members[&c.0]
+                                        < self.memory.index.chain_by_members[&b.0])))
                 }
             };
             if better {

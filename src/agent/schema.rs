@@ -379,6 +379,60 @@ impl Matcher {
             })
     }
 
+    /// The observations of `these` with no counterpart alike ([`Matcher::alike`]) among
+    /// `those`, in order. Only observations that can be alike are compared: the same sensor,
+    /// body flag, property names and non-numeric values, and, for the first number with a
+    /// known range, a value at most two tolerance-wide cells apart (alike numbers differ by at
+    /// most one cell). The noisy re-perceptions of n distinct objects then cost about n
+    /// comparisons, not n² (issue 9).
+    pub fn without_alike<'a>(
+        &self,
+        these: &[&'a Observation],
+        those: &[&Observation],
+    ) -> Vec<&'a Observation> {
+        type Key<'k> = (&'k str, bool, Vec<(&'k str, Option<&'k Value>)>, i64);
+        // The cell of the first ranged number, or 0 when there is none (then all share one).
+        let cell = |o: &Observation| -> Option<i64> {
+            if self.tolerance <= 0.0 {
+                return None;
+            }
+            o.props.iter().find_map(|(k, v)| {
+                let x = v.as_f64()?;
+                let (lo, hi) = self.range(&o.sensor, k).filter(|(lo, hi)| hi > lo)?;
+                let width = self.tolerance * (hi - lo);
+                (width > 1e-9 && x.is_finite()).then(|| ((x - lo) / width).floor() as i64)
+            })
+        };
+        fn key(o: &Observation, c: i64) -> Key<'_> {
+            let props = o
+                .props
+                .iter()
+                .map(|(k, v)| (k.as_str(), v.as_f64().is_none().then_some(v)))
+                .collect();
+            (o.sensor.as_str(), o.body, props, c)
+        }
+        let mut buckets: StepMap<Key<'_>, Vec<&Observation>> = StepMap::default();
+        for o in those {
+            buckets
+                .entry(key(o, cell(o).unwrap_or(0)))
+                .or_default()
+                .push(o);
+        }
+        these
+            .iter()
+            .copied()
+            .filter(|o| {
+                let cells = match cell(o) {
+                    Some(c) => c - 2..=c + 2,
+                    None => 0..=0,
+                };
+                !cells
+                    .filter_map(|c| buckets.get(&key(o, c)))
+                    .any(|b| b.iter().any(|t| self.alike(o, t)))
+            })
+            .collect()
+    }
+
     /// A number taken to the tolerance's grid (`tolerance × range` wide cells), so that noisy
     /// re-perceptions of one thing share a statistics key; other values unchanged.
     pub fn quantise(&self, sensor: &str, prop: &str, v: &Value) -> Value {
@@ -912,6 +966,56 @@ mod tests {
         let exact = Matcher::default();
         assert!(exact.alike(&obs("visual", 50.0, false), &obs("visual", 50.0, false)));
         assert!(!exact.alike(&obs("visual", 50.0, false), &obs("visual", 54.0, false)));
+    }
+
+    /// `without_alike` keeps exactly the observations a scan of every pair with `alike` keeps,
+    /// in order: random observations (ints, floats, a symbol, sometimes a property more, some
+    /// of the body), with and without a tolerance.
+    #[test]
+    fn bucketed_alike_is_the_pairwise_scan() {
+        // `g` has a range on `visual` (the cells are used there), none on `touch`.
+        let ranged = BodySpec {
+            ranges: vec![crate::body::PropRange {
+                sensor: "visual".into(),
+                prop: "g".into(),
+                min: 0.0,
+                max: 10.0,
+            }],
+            ..BodySpec::default()
+        };
+        let spec = BodySpec::default();
+        let mut r = Lcg(11);
+        let mut kept_some = 0;
+        for m in [
+            Matcher::new(&ranged, 0.3),
+            Matcher::new(&ranged, 0.05),
+            Matcher::new(&spec, 0.3),
+            Matcher::default(),
+        ] {
+            for _ in 0..300 {
+                let noisy = |r: &mut Lcg| {
+                    let mut o = observation(r);
+                    if r.below(4) != 0 {
+                        // Values also just outside the range: cells below 0 and above the top.
+                        let g = r.below(130) as f64 / 10.0 - 1.5;
+                        o.props.insert("g".into(), Value::Float(g));
+                    }
+                    o
+                };
+                let a: Vec<Observation> = (0..r.below(12)).map(|_| noisy(&mut r)).collect();
+                let b: Vec<Observation> = (0..r.below(12)).map(|_| noisy(&mut r)).collect();
+                let (a, b): (Vec<&Observation>, Vec<&Observation>) =
+                    (a.iter().collect(), b.iter().collect());
+                let scanned: Vec<&Observation> = a
+                    .iter()
+                    .copied()
+                    .filter(|o| !b.iter().any(|t| m.alike(o, t)))
+                    .collect();
+                assert_eq!(m.without_alike(&a, &b), scanned);
+                kept_some += usize::from(!scanned.is_empty() && scanned.len() < a.len());
+            }
+        }
+        assert!(kept_some > 50, "too few mixed cases: {kept_some}");
     }
 
     /// The index of an assignment (the content lookup among it) gives every class exactly the

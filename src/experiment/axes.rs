@@ -78,7 +78,12 @@ pub fn parse_axis(spec: &str) -> Result<Axis, AxisError> {
     if let Some(param) = name.strip_prefix(adapt::PREFIX) {
         return adapt_axis(spec, name, param, values);
     }
-    if weights::NAMES.contains(&name) || values.contains(':') {
+    // `similarity` and `novelty` name both a weight (eq. 6) and a reading (eqs. 1 and 2): the
+    // values say which is varied, a range (`similarity=0.5:0.9:0.1`) or the reading's values
+    // (`similarity=eq1,authors`, `novelty=*`).
+    let is_reading = Readings::values(name).is_some();
+    let range = values.contains(':');
+    if (weights::NAMES.contains(&name) && (range || !is_reading)) || (range && !is_reading) {
         let (name, values) = weights::parse_axis(spec)?;
         return Ok(Axis::Weight { name, values });
     }
@@ -302,6 +307,32 @@ pub fn round9(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `similarity` and `novelty` are weights and readings: a range varies the weight, the
+    /// reading's values (or `*`) the reading, and a value that is neither is a reading error.
+    #[test]
+    fn a_name_that_is_a_weight_and_a_reading_is_read_by_its_values() {
+        assert_eq!(
+            parse_axis("novelty=0.3:0.5:0.1").unwrap(),
+            Axis::Weight {
+                name: "novelty".into(),
+                values: vec![0.3, 0.4, 0.5]
+            }
+        );
+        assert_eq!(
+            parse_axis("similarity=eq1,authors").unwrap(),
+            Axis::Reading {
+                name: "similarity".into(),
+                values: vec!["eq1".into(), "authors".into()]
+            }
+        );
+        assert_eq!(
+            parse_axis("novelty=*").unwrap().len(),
+            crate::agent::config::Novelty::NAMES.len()
+        );
+        let e = parse_axis("similarity=eq9").unwrap_err().0;
+        assert!(e.contains("eq9"), "{e}");
+    }
 
     #[test]
     fn weight_and_reading_axes() {
