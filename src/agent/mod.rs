@@ -1081,11 +1081,14 @@ impl Agent {
         now: u64,
     ) -> Vec<(ChainId, ChainStatics)> {
         let limit = self.config.chain_limit;
-        let starts: BTreeSet<SchemaId> = applicable
+        // In id order, once each (a sorted vector: thousands of bootstrap reaches a step).
+        let mut starts: Vec<SchemaId> = applicable
             .iter()
             .filter(|id| !self.memory.schema(**id).generalised)
             .copied()
             .collect();
+        starts.sort_unstable();
+        starts.dedup();
         let budget = self.config.readings.chain_budget as usize;
         let mut cache = std::mem::take(&mut self.paths);
         cache.check((
@@ -1116,6 +1119,11 @@ impl Agent {
                     extra.dedup_by_key(|(t, _)| *t);
                     extra
                 });
+                // A start with no out-links (most bootstrap reaches: nothing links from a
+                // schema whose prediction is the body alone) leads nowhere: not searched.
+                if own.is_none() && !self.has_out_links(s) {
+                    continue;
+                }
                 let kept = cache.find(s, &own, left);
                 if !kept {
                     let mut found = Paths::default();
@@ -1204,6 +1212,14 @@ impl Agent {
         cache.drop_unused(now);
         self.paths = cache;
         ids
+    }
+
+    /// Whether the pre/post graph has an edge from `s` (without building its link list, as
+    /// `Memory::links` does).
+    fn has_out_links(&self, s: SchemaId) -> bool {
+        let graph = &self.memory.index.graph;
+        let n = petgraph::graph::NodeIndex::new(s.0 as usize);
+        n.index() < graph.node_count() && graph.edges(n).next().is_some()
     }
 
     /// `failure: actions`: whether a chain of these members has the action sequence of a chain
