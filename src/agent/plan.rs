@@ -26,6 +26,7 @@
 
 use std::cmp::Ordering;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
+use std::rc::Rc;
 
 use super::config::{Conditions, Links};
 use super::schema::{Binding, ChainId, Schema, SchemaId};
@@ -108,10 +109,61 @@ pub enum NoPlan {
 
 /// A node of the search: a predicted state, how it was reached and at what cost.
 struct Node {
-    state: Vec<Observation>,
+    state: StateId,
     cost: f64,
     parent: Option<usize>,
-    via: Vec<PlanStep>,
+    via: Vec<Move>,
+}
+
+/// A predicted state of one search, by its place in [`States`].
+type StateId = u32;
+
+/// Chains that run to their end from a state, each with the state after each member.
+type ChainRuns = Rc<[(ChainId, Vec<StateId>)]>;
+
+/// One action of a move, as the search keeps it: a [`PlanStep`] whose expected state is an
+/// id (the state is copied out only for the plan found).
+struct Move {
+    schema: SchemaId,
+    call: ActionCall,
+    chain: Option<ChainId>,
+    expected: StateId,
+    binding: Binding,
+}
+
+/// The predicted states one search met, each kept once, and what each schema is expected to
+/// do from each (issue 9). In a big world most of a search is the same predictions made
+/// again: a reach leads to the same state from wherever the hand was, and a chain's members
+/// after it were worked out from that state for every state the search settled. These are
+/// pure functions of the schema and the state, so each is worked out once per search.
+#[derive(Default)]
+struct States {
+    states: Vec<Vec<Observation>>,
+    ids: StepMap<Vec<Observation>, StateId>,
+    /// `expected_after` of a schema (unbound) from a state.
+    after: StepMap<(SchemaId, StateId), Option<StateId>>,
+    /// Whether a chain member can run from a state, and where it leads (`Agent::member_move`).
+    member: StepMap<(SchemaId, StateId), Option<StateId>>,
+    /// The chains starting with a schema whose later members all run from the state that
+    /// schema led to, with the state after each member (`Agent::chains_on`).
+    chains_on: StepMap<(SchemaId, StateId), ChainRuns>,
+}
+
+impl States {
+    /// The id of this (sorted) state, kept if new.
+    fn intern(&mut self, state: Vec<Observation>) -> StateId {
+        if let Some(&id) = self.ids.get(&state) {
+            return id;
+        }
+        let id = self.states.len() as StateId;
+        self.ids.insert(state.clone(), id);
+        self.states.push(state);
+        id
+    }
+
+    fn get(&self, id: StateId) -> &[Observation] {
+        &self.states[id as usize]
+    }
 }
 
 /// Heap order: cheapest first, then the earliest found (deterministic).
@@ -158,21 +210,23 @@ impl Agent {
         for (_, s) in failed {
             *refuted.entry(*s).or_insert(0) += 1;
         }
-        let penalty = |steps: &[PlanStep]| -> f64 {
+        let penalty = |steps: &[Move]| -> f64 {
             steps
                 .iter()
                 .map(|st| 2f64.powi(refuted.get(&st.schema).copied().unwrap_or(0)))
                 .fold(1.0, f64::max)
         };
         let start = sorted(ws.to_vec());
+        let mut states = States::default();
+        let first = states.intern(start.clone());
         let mut nodes: Vec<Node> = vec![Node {
-            state: start.clone(),
+            state: first,
             cost: 0.0,
             parent: None,
             via: Vec::new(),
         }];
-        let mut index: BTreeMap<Vec<Observation>, usize> = BTreeMap::new();
-        index.insert(start.clone(), 0);
+        let mut index: StepMap<StateId, usize> = StepMap::default();
+        index.insert(first, 0);
         let mut settled = vec![false];
         let mut open = BinaryHeap::from([Open(0.0, 0)]);
         let by_first = self.chains_by_first();
@@ -183,13 +237,13 @@ impl Agent {
             }
             settled[n] = true;
             explored += 1;
-            if goal(&nodes[n].state) {
-                return Ok(self.path(&nodes, n, start, explored));
+            if goal(states.get(nodes[n].state)) {
+                return Ok(self.path(&nodes, n, start, explored, &states));
             }
             if explored >= MAX_PLAN_STATES {
                 return Err(NoPlan::Budget { explored });
             }
-            for (c, via, next) in self.moves(&nodes[n].state, &by_first) {
+            for (c, via, next) in self.moves(nodes[n].state, &by_first, &mut states) {
                 let total = nodes[n].cost + c * penalty(&via);
                 match index.get(&next) {
                     Some(&m) if total + COST_TIE >= nodes[m].cost => {}
@@ -201,7 +255,7 @@ impl Agent {
                     }
                     None => {
                         let m = nodes.len();
-                        index.insert(next.clone(), m);
+                        index.insert(next, m);
                         nodes.push(Node {
                             state: next,
                             cost: total,
@@ -235,14 +289,32 @@ impl Agent {
         })
     }
 
-    fn path(&self, nodes: &[Node], end: usize, start: Vec<Observation>, explored: usize) -> Plan {
-        let mut moves: Vec<&Vec<PlanStep>> = Vec::new();
+    fn path(
+        &self,
+        nodes: &[Node],
+        end: usize,
+        start: Vec<Observation>,
+        explored: usize,
+        states: &States,
+    ) -> Plan {
+        let mut moves: Vec<&Vec<Move>> = Vec::new();
         let mut at = end;
         while let Some(p) = nodes[at].parent {
             moves.push(&nodes[at].via);
             at = p;
         }
-        let steps = moves.into_iter().rev().flatten().cloned().collect();
+        let steps = moves
+            .into_iter()
+            .rev()
+            .flatten()
+            .map(|m| PlanStep {
+                schema: m.schema,
+                call: m.call.clone(),
+                chain: m.chain,
+                expected: states.get(m.expected).to_vec(),
+                binding: m.binding.clone(),
+            })
+            .collect();
         Plan {
             start,
             steps,
@@ -265,11 +337,13 @@ impl Agent {
     /// Every move from a predicted state: its cost, its steps and the state it predicts.
     fn moves(
         &self,
-        ws: &[Observation],
+        at: StateId,
         by_first: &BTreeMap<SchemaId, Vec<ChainId>>,
-    ) -> Vec<(f64, Vec<PlanStep>, Vec<Observation>)> {
+        states: &mut States,
+    ) -> Vec<(f64, Vec<Move>, StateId)> {
         let mut out = Vec::new();
-        let applicable = self.applicable(ws);
+        let ws = states.get(at).to_vec();
+        let applicable = self.applicable(&ws);
         // Of the schemas for one action call, the most specific speaks for it (as in
         // selection, docs/model.md).
         let mut specificity: BTreeMap<&ActionCall, usize> = BTreeMap::new();
@@ -280,36 +354,33 @@ impl Agent {
         }
         let firsts: BTreeSet<SchemaId> = applicable.iter().map(|(id, _, _)| *id).collect();
         for first in firsts {
-            for cid in by_first.get(&first).into_iter().flatten() {
+            let Some(x1) = self.member_move(first, at, states) else {
+                continue;
+            };
+            // Where the first member leads, the rest of each chain is the same whatever state
+            // it was run from (a reach from wherever the hand was).
+            for (cid, path) in self.chains_on(first, x1, by_first, states).iter() {
                 let c = self.memory.chain(*cid);
-                let mut state = ws.to_vec();
-                let mut steps = Vec::new();
-                for m in &c.members {
-                    let s = self.memory.schema(*m);
-                    let b = Binding::default();
-                    if s.generalised
-                        || !self.matcher.satisfied(&s.pre, &state, &b)
-                        || !self.feels_as_learned(s, &state)
-                    {
-                        break;
-                    }
-                    let Some(call) = s.action.instantiate(&b).filter(|c| self.callable(c)) else {
-                        break;
-                    };
-                    let Some(next) = self.expected_after(s, &b, &state) else {
-                        break;
-                    };
-                    state = next.clone();
-                    steps.push(PlanStep {
-                        schema: s.id,
-                        call,
-                        chain: Some(*cid),
-                        expected: next,
-                        binding: b,
-                    });
-                }
+                let state = path.last().copied().unwrap_or(at);
                 let rate = c.success_rate();
-                if steps.len() == c.members.len() && state != ws && rate > 0.0 {
+                if state != at && rate > 0.0 {
+                    let steps: Option<Vec<Move>> = c
+                        .members
+                        .iter()
+                        .zip(path)
+                        .map(|(m, &expected)| {
+                            let b = Binding::default();
+                            let call = self.memory.schema(*m).action.instantiate(&b)?;
+                            Some(Move {
+                                schema: *m,
+                                call,
+                                chain: Some(*cid),
+                                expected,
+                                binding: b,
+                            })
+                        })
+                        .collect();
+                    let Some(steps) = steps else { continue };
                     let cost = steps.len() as f64 / rate;
                     out.push((cost, steps, state));
                 }
@@ -318,14 +389,20 @@ impl Agent {
         for (id, binding, call) in &applicable {
             let s = self.memory.schema(*id);
             if s.pre.len() < specificity.get(call).copied().unwrap_or(0)
-                || !self.feels_as_learned(s, ws)
+                || !self.feels_as_learned(s, &ws)
             {
                 continue;
             }
-            let Some(next) = self.expected_after(s, binding, ws) else {
+            let next = if binding.0.is_empty() {
+                self.after_memo(s, at, states)
+            } else {
+                self.expected_after(s, binding, &ws)
+                    .map(|next| states.intern(next))
+            };
+            let Some(next) = next else {
                 continue;
             };
-            if next == ws {
+            if next == at {
                 continue;
             }
             let rate = s.success_rate();
@@ -335,17 +412,88 @@ impl Agent {
             let cost = 1.0 / rate;
             out.push((
                 cost,
-                vec![PlanStep {
+                vec![Move {
                     schema: s.id,
                     call: call.clone(),
                     chain: None,
-                    expected: next.clone(),
+                    expected: next,
                     binding: binding.clone(),
                 }],
                 next,
             ));
         }
         out
+    }
+
+    /// Where chain member `m` leads from state `at`, if it can run there: not generalised,
+    /// its preconditions hold (unbound), it feels as learned, its call is one the body takes,
+    /// and a state after it is expected. Worked out once per member and state of a search.
+    fn member_move(&self, m: SchemaId, at: StateId, states: &mut States) -> Option<StateId> {
+        if let Some(&known) = states.member.get(&(m, at)) {
+            return known;
+        }
+        let s = self.memory.schema(m);
+        let b = Binding::default();
+        let runs = {
+            let state = states.get(at);
+            !s.generalised
+                && self.matcher.satisfied(&s.pre, state, &b)
+                && self.feels_as_learned(s, state)
+                && s.action.instantiate(&b).is_some_and(|c| self.callable(&c))
+        };
+        let next = if runs {
+            self.after_memo(s, at, states)
+        } else {
+            None
+        };
+        states.member.insert((m, at), next);
+        next
+    }
+
+    /// The chains starting with `first` whose later members each run (`member_move`) from
+    /// `x1`, where `first` led, on: each with the state after each member (`x1` first), in
+    /// `by_first`'s order. Once per first member and state of a search.
+    fn chains_on(
+        &self,
+        first: SchemaId,
+        x1: StateId,
+        by_first: &BTreeMap<SchemaId, Vec<ChainId>>,
+        states: &mut States,
+    ) -> ChainRuns {
+        if let Some(known) = states.chains_on.get(&(first, x1)) {
+            return Rc::clone(known);
+        }
+        let mut out = Vec::new();
+        for cid in by_first.get(&first).into_iter().flatten() {
+            let c = self.memory.chain(*cid);
+            let mut path = vec![x1];
+            let mut state = x1;
+            for m in c.members.iter().skip(1) {
+                let Some(next) = self.member_move(*m, state, states) else {
+                    break;
+                };
+                state = next;
+                path.push(next);
+            }
+            if path.len() == c.members.len() {
+                out.push((*cid, path));
+            }
+        }
+        let out: ChainRuns = out.into();
+        states.chains_on.insert((first, x1), Rc::clone(&out));
+        out
+    }
+
+    /// [`Agent::expected_after`] of schema `s`, unbound, from state `at`, once per search.
+    fn after_memo(&self, s: &Schema, at: StateId, states: &mut States) -> Option<StateId> {
+        if let Some(&known) = states.after.get(&(s.id, at)) {
+            return known;
+        }
+        let next = self
+            .expected_after(s, &Binding::default(), states.get(at))
+            .map(|next| states.intern(next));
+        states.after.insert((s.id, at), next);
+        next
     }
 
     /// What a plan expects after a schema. With the whole world as preconditions
