@@ -231,3 +231,156 @@ proptest! {
         }
     }
 }
+
+/// Whether each pattern can be given its own observation that `matches` it under `start`
+/// (Kuhn's augmenting paths over every pair): the plain answer for patterns without an
+/// unbound variable, compared with no index at all.
+fn pairwise_satisfied(m: &Matcher, pats: &[Pattern], ws: &[Observation], start: &Binding) -> bool {
+    let fits: Vec<Vec<usize>> = pats
+        .iter()
+        .map(|p| {
+            (0..ws.len())
+                .filter(|&i| m.matches(p, &ws[i], &mut start.clone()))
+                .collect()
+        })
+        .collect();
+    fn place(
+        p: usize,
+        fits: &[Vec<usize>],
+        seen: &mut [bool],
+        owner: &mut [Option<usize>],
+    ) -> bool {
+        for &o in &fits[p] {
+            if seen[o] {
+                continue;
+            }
+            seen[o] = true;
+            if owner[o].is_none_or(|q| place(q, fits, seen, owner)) {
+                owner[o] = Some(p);
+                return true;
+            }
+        }
+        false
+    }
+    let mut owner = vec![None; ws.len()];
+    (0..pats.len()).all(|p| place(p, &fits, &mut vec![false; ws.len()], &mut owner))
+}
+
+/// A noisy world's colour blob: four ranged numbers (hue 0..100, gaze -5..5 and others), a
+/// number without a range, a symbol; now and then an int, a number outside its range or a
+/// property missing.
+fn blob(r: &mut impl FnMut(u64) -> u64) -> Observation {
+    let mut props = dps::body::Props::new();
+    for (k, lo, hi) in [
+        ("hue", 0.0, 100.0),
+        ("gaze", -5.0, 5.0),
+        ("area", 0.0, 100.0),
+    ] {
+        let v = match r(20) {
+            0 => Value::Int(lo as i64 + r(hi as u64 + 1) as i64),
+            1 => continue,
+            2 => Value::Float(hi + 1.0),
+            _ => Value::Float(lo + r(10_000) as f64 * (hi - lo) / 10_000.0),
+        };
+        props.insert(k.into(), v);
+    }
+    props.insert("free".into(), Value::Float(r(500) as f64 / 10.0));
+    props.insert("tag".into(), Value::Sym(["a", "b"][r(2) as usize].into()));
+    Observation {
+        sensor: ["colour", "touch"][usize::from(r(8) == 0)].into(),
+        body: r(12) == 0,
+        props,
+    }
+}
+
+/// Many patterns (the assignment's index, not its scan) against noisy observations: whole
+/// states perceived again with every number moved by up to one and a half times the
+/// tolerance's reach, and some patterns of things not there. `satisfied` and `bindings` give
+/// what pairwise matching gives, with a tolerance (several) and without.
+#[test]
+fn many_noisy_patterns_agree_with_pairwise_matching() {
+    let range = |prop: &str, min: f64, max: f64| PropRange {
+        sensor: "colour".into(),
+        prop: prop.into(),
+        min,
+        max,
+    };
+    let spec = BodySpec {
+        actions: vec![],
+        ranges: vec![
+            range("hue", 0.0, 100.0),
+            range("gaze", -5.0, 5.0),
+            range("area", 0.0, 100.0),
+        ],
+    };
+    let mut state = 99u64;
+    let mut r = |n: u64| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 33) % n
+    };
+    let (mut yes, mut no) = (0, 0);
+    for tolerance in [0.0, 0.02, 0.1, 0.3] {
+        let m = Matcher::new(&spec, tolerance);
+        for _ in 0..120 {
+            let ws: Vec<Observation> = (0..10 + r(150)).map(|_| blob(&mut r)).collect();
+            // Half the states are perceived again whole (each pattern from its own
+            // observation, its numbers within the reach: satisfied unless the tolerance pairs
+            // them otherwise); the rest mixes numbers moved further, repeated sources and
+            // things not there.
+            let again = r(2) == 0;
+            let mut order: Vec<usize> = (0..ws.len()).collect();
+            for i in (1..order.len()).rev() {
+                order.swap(i, r(i as u64 + 1) as usize);
+            }
+            let count = 9 + r(ws.len() as u64 - 8) as usize;
+            let pats: Vec<Pattern> = (0..count)
+                .map(|j| {
+                    let from = if again {
+                        ws[order[j]].clone()
+                    } else if r(15) == 0 {
+                        blob(&mut r)
+                    } else {
+                        ws[r(ws.len() as u64) as usize].clone()
+                    };
+                    let mut p = concrete(&from);
+                    let shake = r(3);
+                    for (k, t) in p.props.iter_mut() {
+                        let Term::Val(v) = t else { continue };
+                        let (Some(x), Some((lo, hi))) = (v.as_f64(), m.range("colour", k)) else {
+                            continue;
+                        };
+                        let reach = tolerance * (hi - lo);
+                        let d = match (again, shake, r(4)) {
+                            (_, 0, _) => 0.0,
+                            (true, _, _) => (r(181) as f64 - 90.0) / 100.0 * reach,
+                            (false, _, 0) => reach,
+                            (false, _, 1) => -reach,
+                            _ => (r(301) as f64 - 150.0) / 100.0 * reach,
+                        };
+                        if d != 0.0 {
+                            *t = Term::Val(Value::Float(x + d));
+                        }
+                    }
+                    p
+                })
+                .collect();
+            let none = Binding::default();
+            let want = pairwise_satisfied(&m, &pats, &ws, &none);
+            assert_eq!(
+                m.satisfied(&pats, &ws, &none),
+                want,
+                "tolerance {tolerance}"
+            );
+            let bindings = if want { vec![none.clone()] } else { vec![] };
+            assert_eq!(m.bindings(&pats, &ws, 4), bindings);
+            if want {
+                yes += 1;
+            } else {
+                no += 1;
+            }
+        }
+    }
+    assert!(yes > 40 && no > 40, "{yes} satisfied, {no} not");
+}

@@ -300,14 +300,18 @@ impl Chain {
     }
 }
 
+/// Ranges by sensor, then by property, each level sorted by name.
+type RangesBySensor = Vec<(String, Vec<(String, (f64, f64))>)>;
+
 /// How property values are compared: exactly, within the agent block's numeric tolerance, or
 /// partially (eq. 1 and its footnote 2).
 #[derive(Clone, Debug, Default)]
 pub struct Matcher {
     ranges: BTreeMap<(String, String), (f64, f64)>,
-    /// The same ranges by sensor, then property: looked up on the hot path (eq. 1) without
-    /// building a key.
-    by_sensor: BTreeMap<String, BTreeMap<String, (f64, f64)>>,
+    /// The same ranges by sensor, then property, each level in name order: looked up on the
+    /// hot path (eq. 1, every inexact `same`) without building a key, by comparing names for
+    /// equality (lengths first) while there are few, by binary search beyond.
+    by_sensor: RangesBySensor,
     tolerance: f64,
 }
 
@@ -318,12 +322,13 @@ impl Matcher {
             .iter()
             .map(|r| ((r.sensor.clone(), r.prop.clone()), (r.min, r.max)))
             .collect();
-        let mut by_sensor: BTreeMap<String, BTreeMap<String, (f64, f64)>> = BTreeMap::new();
+        let mut by_sensor: RangesBySensor = Vec::new();
+        // `ranges` is in (sensor, property) order, so each level comes out sorted and unique.
         for ((sensor, prop), r) in &ranges {
-            by_sensor
-                .entry(sensor.clone())
-                .or_default()
-                .insert(prop.clone(), *r);
+            match by_sensor.last_mut() {
+                Some((s, props)) if s == sensor => props.push((prop.clone(), *r)),
+                _ => by_sensor.push((sensor.clone(), vec![(prop.clone(), *r)])),
+            }
         }
         Matcher {
             ranges,
@@ -343,7 +348,21 @@ impl Matcher {
     }
 
     pub fn range(&self, sensor: &str, prop: &str) -> Option<(f64, f64)> {
-        self.by_sensor.get(sensor)?.get(prop).copied()
+        let props = &find(&self.by_sensor, sensor)?.1;
+        find(props, prop).map(|(_, r)| *r)
+    }
+
+    /// How far apart two numbers of a ranged property may be and still be the same
+    /// ([`Matcher::same`]: the tolerance of the range, and its 10^-12); `None` without a
+    /// tolerance, for a property without a range (there the reach depends on the numbers) or
+    /// when it is not finite.
+    fn reach(&self, sensor: &str, prop: &str) -> Option<f64> {
+        if self.tolerance <= 0.0 {
+            return None;
+        }
+        let (lo, hi) = self.range(sensor, prop).filter(|(lo, hi)| hi > lo)?;
+        let reach = self.tolerance * (hi - lo) + 1e-12;
+        reach.is_finite().then_some(reach)
     }
 
     /// Whether the values count as the same (≅): equal, or numbers within the tolerance.
@@ -517,7 +536,7 @@ impl Matcher {
             return if found { vec![b] } else { Vec::new() };
         }
         let a = Assignment::new(self, pats, ws, &b);
-        if !a.feasible(0, &vec![false; ws.len()]) {
+        if a.hopeless || !a.feasible(0, &vec![false; ws.len()]) {
             return Vec::new();
         }
         if a.fixed {
@@ -628,7 +647,7 @@ impl Matcher {
             return found;
         }
         let a = Assignment::new(self, pats, ws, b);
-        if !a.feasible(0, &vec![false; ws.len()]) {
+        if a.hopeless || !a.feasible(0, &vec![false; ws.len()]) {
             return false;
         }
         if a.fixed {
@@ -654,6 +673,9 @@ struct Assignment<'a> {
     /// No pattern has a variable the starting binding leaves open: admitting is matching, and
     /// the only binding there can be is the starting one.
     fixed: bool,
+    /// A class admits no observation: there is no assignment, and the classes after the first
+    /// such one were left without candidates.
+    hopeless: bool,
 }
 
 impl<'a> Assignment<'a> {
@@ -679,78 +701,31 @@ impl<'a> Assignment<'a> {
                 Term::Var { var, .. } => b.0.contains_key(var),
             })
         });
+        // One class that admits nothing means there is no assignment: the classes after it
+        // are not looked at (`hopeless`).
+        let mut hopeless = false;
         let cands: Vec<Vec<usize>> = if reps.len() <= Self::SCAN_CLASSES {
             reps.iter()
-                .map(|p| (0..ws.len()).filter(|&i| m.admits(p, &ws[i], b)).collect())
+                .map(|p| {
+                    if hopeless {
+                        return Vec::new();
+                    }
+                    let found: Vec<usize> =
+                        (0..ws.len()).filter(|&i| m.admits(p, &ws[i], b)).collect();
+                    hopeless = found.is_empty();
+                    found
+                })
                 .collect()
         } else {
-            // Observations by sensor, and by each property value compared exactly.
-            let mut by_sensor: StepMap<(&str, bool), Vec<usize>> = StepMap::default();
-            let mut by_value: StepMap<(&str, &str, &Value), Vec<usize>> = StepMap::default();
-            // Without a tolerance, also by their whole content (hashed), and whether all the
-            // observations of a sensor have the same property names (which ones): a concrete
-            // pattern with those names admits exactly the observations equal to it, so one
-            // lookup finds them (a whole-world postcondition's patterns are such: issue 9).
-            let exact = !m.tolerant();
-            let mut by_content: StepMap<u64, Vec<usize>> = StepMap::default();
-            let mut names: StepMap<(&str, bool), Option<&Observation>> = StepMap::default();
-            for (i, o) in ws.iter().enumerate() {
-                by_sensor.entry((&o.sensor, o.body)).or_default().push(i);
-                for (k, v) in &o.props {
-                    if !(m.tolerant() && v.as_f64().is_some()) {
-                        by_value.entry((&o.sensor, k, v)).or_default().push(i);
-                    }
-                }
-                if exact {
-                    by_content.entry(content_hash(o)).or_default().push(i);
-                    names
-                        .entry((&o.sensor, o.body))
-                        .and_modify(|first| {
-                            if first.is_some_and(|f| !f.props.keys().eq(o.props.keys())) {
-                                *first = None;
-                            }
-                        })
-                        .or_insert(Some(o));
-                }
-            }
+            let index = Index::new(m, ws);
             reps.iter()
                 .map(|p| {
-                    if exact
-                        && let Some(h) = concrete_hash(p)
-                        && names
-                            .get(&(p.sensor.as_str(), p.body))
-                            .is_some_and(|f| f.is_some_and(|f| f.props.keys().eq(p.props.keys())))
-                    {
-                        // `admits` on the few equal-content candidates: a collision is only
-                        // a candidate too many, never a match.
-                        return by_content.get(&h).map_or_else(Vec::new, |l| {
-                            l.iter()
-                                .copied()
-                                .filter(|&i| m.admits(p, &ws[i], b))
-                                .collect()
-                        });
+                    if hopeless {
+                        return Vec::new();
                     }
-                    let all = by_sensor
-                        .get(&(p.sensor.as_str(), p.body))
-                        .map_or(&[][..], |v| v.as_slice());
-                    let narrow = p
-                        .props
-                        .iter()
-                        .filter_map(|(k, t)| match t {
-                            Term::Val(v) if !(m.tolerant() && v.as_f64().is_some()) => Some(
-                                by_value
-                                    .get(&(p.sensor.as_str(), k.as_str(), v))
-                                    .map_or(&[][..], |v| v.as_slice()),
-                            ),
-                            _ => None,
-                        })
-                        .min_by_key(|l| l.len())
-                        .unwrap_or(all);
-                    narrow
-                        .iter()
-                        .copied()
-                        .filter(|&i| m.admits(p, &ws[i], b))
-                        .collect()
+                    let found = index.candidates(m, p, b);
+                    hopeless = found.is_empty();
+                    found
                 })
                 .collect()
         };
@@ -760,6 +735,7 @@ impl<'a> Assignment<'a> {
             class,
             cands,
             fixed,
+            hopeless,
         }
     }
 
@@ -835,6 +811,239 @@ impl<'a> Assignment<'a> {
             }
         }
         false
+    }
+}
+
+/// The observations of a state filed so that a pattern is compared (`admits`) only with those
+/// that could admit it: by sensor and body flag, by each value compared exactly, without a
+/// tolerance by whole content, and with one by each ranged number in order of value.
+struct Index<'w> {
+    ws: &'w [Observation],
+    by_sensor: StepMap<(&'w str, bool), Vec<usize>>,
+    by_value: StepMap<(&'w str, &'w str, &'w Value), Vec<usize>>,
+    /// Without a tolerance, the observations by their whole content (hashed), and whether all
+    /// the observations of a sensor have the same property names (which ones): a concrete
+    /// pattern with those names admits exactly the observations equal to it, so one lookup
+    /// finds them (a whole-world postcondition's patterns are such: issue 9).
+    exact: bool,
+    by_content: StepMap<u64, Vec<usize>>,
+    names: StepMap<(&'w str, bool), Option<&'w Observation>>,
+    /// With a tolerance, the numbers of each sensor's ranged property ([`Matcher::reach`]) in
+    /// order of value: a pattern's number finds the observations within the tolerance of it
+    /// by two binary searches (a noisy world's whole-world patterns: issue 9).
+    numbers: StepMap<(&'w str, &'w str), Numbers>,
+}
+
+/// The observations with a number for one ranged property: the finite ones in order of value
+/// (then position), and the others (infinite, NaN), always candidates; and each position's
+/// number (`None` for an observation without one there), to test a candidate found otherwise.
+struct Numbers {
+    sorted: Vec<(f64, usize)>,
+    odd: Vec<usize>,
+    at: Vec<Option<f64>>,
+}
+
+/// Where a pattern's candidates are looked for: a list of positions (ascending), or the run of
+/// an ordered list of numbers from `x - r` to `x + r`, and its odd ones.
+enum Narrow<'i> {
+    List(&'i [usize]),
+    Run {
+        numbers: &'i Numbers,
+        run: std::ops::Range<usize>,
+        x: f64,
+        r: f64,
+    },
+}
+
+impl Narrow<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Narrow::List(l) => l.len(),
+            Narrow::Run { numbers, run, .. } => run.len() + numbers.odd.len(),
+        }
+    }
+
+    /// Whether position `i` is among this narrowing's candidates (only asked of runs: a list
+    /// answers yes).
+    fn holds(&self, i: usize) -> bool {
+        match self {
+            Narrow::List(_) => true,
+            Narrow::Run { numbers, x, r, .. } => match numbers.at.get(i).copied().flatten() {
+                // The run's own bounds, as the binary searches draw them (neither side is NaN:
+                // `y`, `x` and `r` are finite).
+                Some(y) if y.is_finite() => y >= x - r && y <= x + r,
+                Some(_) => true,
+                None => false,
+            },
+        }
+    }
+}
+
+impl<'w> Index<'w> {
+    fn new(m: &Matcher, ws: &'w [Observation]) -> Self {
+        let exact = !m.tolerant();
+        let mut index = Index {
+            ws,
+            by_sensor: StepMap::default(),
+            by_value: StepMap::default(),
+            exact,
+            by_content: StepMap::default(),
+            names: StepMap::default(),
+            numbers: StepMap::default(),
+        };
+        // Whether a sensor's property is ranged (the tolerance's reach), asked once each.
+        let mut ranged: StepMap<(&str, &str), bool> = StepMap::default();
+        for (i, o) in ws.iter().enumerate() {
+            index
+                .by_sensor
+                .entry((&o.sensor, o.body))
+                .or_default()
+                .push(i);
+            for (k, v) in &o.props {
+                match v.as_f64() {
+                    Some(x) if !exact => {
+                        let is_ranged = *ranged
+                            .entry((&o.sensor, k))
+                            .or_insert_with(|| m.reach(&o.sensor, k).is_some());
+                        if is_ranged {
+                            let n =
+                                index
+                                    .numbers
+                                    .entry((&o.sensor, k))
+                                    .or_insert_with(|| Numbers {
+                                        sorted: Vec::new(),
+                                        odd: Vec::new(),
+                                        at: vec![None; ws.len()],
+                                    });
+                            n.at[i] = Some(x);
+                            if x.is_finite() {
+                                n.sorted.push((x, i));
+                            } else {
+                                n.odd.push(i);
+                            }
+                        }
+                    }
+                    _ => index.by_value.entry((&o.sensor, k, v)).or_default().push(i),
+                }
+            }
+            if exact {
+                index.by_content.entry(content_hash(o)).or_default().push(i);
+                index
+                    .names
+                    .entry((&o.sensor, o.body))
+                    .and_modify(|first| {
+                        if first.is_some_and(|f| !f.props.keys().eq(o.props.keys())) {
+                            *first = None;
+                        }
+                    })
+                    .or_insert(Some(o));
+            }
+        }
+        for n in index.numbers.values_mut() {
+            n.sorted
+                .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        }
+        index
+    }
+
+    /// The observations `p` admits under `b`, ascending: those of the narrowest list that
+    /// holds them all, each checked with `admits`.
+    fn candidates(&self, m: &Matcher, p: &Pattern, b: &Binding) -> Vec<usize> {
+        let ws = self.ws;
+        if self.exact
+            && let Some(h) = concrete_hash(p)
+            && self
+                .names
+                .get(&(p.sensor.as_str(), p.body))
+                .is_some_and(|f| f.is_some_and(|f| f.props.keys().eq(p.props.keys())))
+        {
+            // `admits` on the few equal-content candidates: a collision is only a candidate
+            // too many, never a match.
+            return self.by_content.get(&h).map_or_else(Vec::new, |l| {
+                l.iter()
+                    .copied()
+                    .filter(|&i| m.admits(p, &ws[i], b))
+                    .collect()
+            });
+        }
+        // Every list the candidates must lie in; they are drawn from the shortest one and
+        // tested against the runs of the others before `admits` (noisy numbers, each of which
+        // leaves a fifth of a world as candidates, are together all but exact).
+        let mut narrows = vec![Narrow::List(
+            self.by_sensor
+                .get(&(p.sensor.as_str(), p.body))
+                .map_or(&[][..], |v| v.as_slice()),
+        )];
+        for (k, t) in &p.props {
+            let Term::Val(v) = t else { continue };
+            let here = match v.as_f64() {
+                Some(x) if !self.exact => {
+                    // Only a finite number within a finite reach is looked up by value.
+                    let Some(reach) = m.reach(&p.sensor, k).filter(|_| x.is_finite()) else {
+                        continue;
+                    };
+                    // A little more than the reach, so that rounding never leaves one out.
+                    let r = reach + reach * 1e-6 + x.abs() * 1e-12;
+                    match self.numbers.get(&(p.sensor.as_str(), k.as_str())) {
+                        Some(n) => {
+                            let from = n.sorted.partition_point(|&(y, _)| y < x - r);
+                            let to = n.sorted.partition_point(|&(y, _)| y <= x + r);
+                            Narrow::Run {
+                                numbers: n,
+                                run: from..to.max(from),
+                                x,
+                                r,
+                            }
+                        }
+                        // No observation has a number there: none can admit this one.
+                        None => Narrow::List(&[]),
+                    }
+                }
+                _ => Narrow::List(
+                    self.by_value
+                        .get(&(p.sensor.as_str(), k.as_str(), v))
+                        .map_or(&[][..], |v| v.as_slice()),
+                ),
+            };
+            let empty = here.len() == 0;
+            narrows.push(here);
+            if empty {
+                return Vec::new();
+            }
+        }
+        let Some((shortest, _)) = narrows.iter().enumerate().min_by_key(|(_, n)| n.len()) else {
+            return Vec::new();
+        };
+        let base = narrows.swap_remove(shortest);
+        // Only runs test a candidate (the lists hold nothing `admits` would not refuse).
+        narrows.retain(|n| matches!(n, Narrow::Run { .. }));
+        narrows.sort_by_key(|n| n.len());
+        let admitted = |i: &usize| narrows.iter().all(|n| n.holds(*i)) && m.admits(p, &ws[*i], b);
+        match base {
+            Narrow::List(l) => l.iter().copied().filter(admitted).collect(),
+            Narrow::Run { numbers, run, .. } => {
+                let mut found: Vec<usize> = numbers.sorted[run]
+                    .iter()
+                    .map(|&(_, i)| i)
+                    .chain(numbers.odd.iter().copied())
+                    .filter(admitted)
+                    .collect();
+                found.sort_unstable();
+                found
+            }
+        }
+    }
+}
+
+/// The entry named `name` of a list sorted by name with each name once: compared for equality
+/// in a short list, by binary search in a long one.
+fn find<'l, T>(list: &'l [(String, T)], name: &str) -> Option<&'l (String, T)> {
+    if list.len() <= 8 {
+        list.iter().find(|(n, _)| n == name)
+    } else {
+        list.binary_search_by(|(n, _)| n.as_str().cmp(name))
+            .ok()
+            .and_then(|i| list.get(i))
     }
 }
 
@@ -1018,6 +1227,29 @@ mod tests {
         assert!(kept_some > 50, "too few mixed cases: {kept_some}");
     }
 
+    /// Every class of `Assignment::new(m, pats, ws, b)` has exactly the observations a scan
+    /// with `admits` gives it, up to the first class that admits none (`hopeless`); the
+    /// classes after it are left empty. Returns how many classes were compared.
+    fn assert_scanned(m: &Matcher, pats: &[Pattern], ws: &[Observation], b: &Binding) -> usize {
+        let a = Assignment::new(m, pats, ws, b);
+        let mut seen_empty = false;
+        for (c, cands) in a.cands.iter().enumerate() {
+            if seen_empty {
+                assert!(cands.is_empty(), "a class after a hopeless one");
+                continue;
+            }
+            let rep = a.class.iter().position(|&k| k == c).map(|i| &pats[i]);
+            let rep = rep.expect("every class has a pattern");
+            let scanned: Vec<usize> = (0..ws.len())
+                .filter(|&i| m.admits(rep, &ws[i], b))
+                .collect();
+            assert_eq!(cands, &scanned, "pattern {rep:?}");
+            seen_empty = scanned.is_empty();
+        }
+        assert_eq!(a.hopeless, seen_empty);
+        a.cands.len()
+    }
+
     /// The index of an assignment (the content lookup among it) gives every class exactly the
     /// observations `admits` gives it when all are scanned, for many patterns (more than
     /// `SCAN_CLASSES` classes), with and without a tolerance, with and without a binding.
@@ -1033,16 +1265,9 @@ mod tests {
             let bound = Binding(BTreeMap::from([("v".to_string(), Value::Int(1))]));
             for m in &matchers {
                 for b in [Binding::default(), bound.clone()] {
-                    let a = Assignment::new(m, &pats, &ws, &b);
-                    for (c, cands) in a.cands.iter().enumerate() {
-                        let rep = a.class.iter().position(|&k| k == c).map(|i| &pats[i]);
-                        let rep = rep.expect("every class has a pattern");
-                        let scanned: Vec<usize> = (0..ws.len())
-                            .filter(|&i| m.admits(rep, &ws[i], &b))
-                            .collect();
-                        assert_eq!(cands, &scanned, "pattern {rep:?}");
-                        looked_up += usize::from(!m.tolerant() && concrete_hash(rep).is_some());
-                    }
+                    assert_scanned(m, &pats, &ws, &b);
+                    looked_up += usize::from(!m.tolerant())
+                        * pats.iter().filter(|p| concrete_hash(p).is_some()).count();
                 }
             }
         }
@@ -1050,5 +1275,123 @@ mod tests {
             looked_up > 1000,
             "the content lookup was tried {looked_up} times"
         );
+    }
+
+    /// With a tolerance and ranges, the numbers' index (binary searches, then the other
+    /// numbers' runs) gives every class exactly the scanned observations: noisy floats, ints,
+    /// numbers exactly at, just inside and just outside the reach, outside the range, NaN and
+    /// infinite, a property without a range, a degenerate range, a symbol where a number is
+    /// expected, a property missing; concrete patterns and bound variables, for several
+    /// tolerances; with many patterns (the index) and few (the scan).
+    #[test]
+    fn indexed_numbers_are_the_scanned_ones() {
+        let range = |prop: &str, min: f64, max: f64| crate::body::PropRange {
+            sensor: "colour".into(),
+            prop: prop.into(),
+            min,
+            max,
+        };
+        let spec = BodySpec {
+            ranges: vec![
+                range("hue", 0.0, 100.0),
+                range("gaze", -5.0, 5.0),
+                range("flat", 3.0, 3.0),
+            ],
+            ..BodySpec::default()
+        };
+        let mut r = Lcg(23);
+        let (mut compared, mut narrowed) = (0, 0);
+        for tolerance in [0.1, 0.3, 1e-9, 0.0] {
+            let m = Matcher::new(&spec, tolerance);
+            let reach = |prop: &str| m.reach("colour", prop).unwrap_or(0.0);
+            for _ in 0..150 {
+                let n = 1 + r.below(60) as usize;
+                let number = |r: &mut Lcg, lo: f64, hi: f64| -> Value {
+                    match r.below(12) {
+                        0 => Value::Int((lo + r.below((hi - lo) as u64 + 1) as f64) as i64),
+                        1 => Value::Float(f64::NAN),
+                        2 => Value::Float(f64::INFINITY),
+                        3 => Value::Sym("none".into()),
+                        _ => {
+                            Value::Float(lo - 2.0 + r.below(1000) as f64 * (hi - lo + 4.0) / 1000.0)
+                        }
+                    }
+                };
+                let ws: Vec<Observation> = (0..n)
+                    .map(|_| {
+                        let mut props: Props<Value> = Props::new();
+                        props.insert("hue".into(), number(&mut r, 0.0, 100.0));
+                        if r.below(5) != 0 {
+                            props.insert("gaze".into(), number(&mut r, -5.0, 5.0));
+                        }
+                        props.insert("flat".into(), number(&mut r, 0.0, 6.0));
+                        props.insert("free".into(), number(&mut r, 0.0, 50.0));
+                        props.insert(
+                            "tag".into(),
+                            Value::Sym(["a", "b"][r.below(2) as usize].into()),
+                        );
+                        Observation {
+                            sensor: ["colour", "touch"][usize::from(r.below(10) == 0)].into(),
+                            body: r.below(10) == 0,
+                            props,
+                        }
+                    })
+                    .collect();
+                // A pattern of an observation, its numbers moved by about the reach.
+                let pattern = |r: &mut Lcg| -> Pattern {
+                    let mut p = Pattern::of(&ws[r.below(n as u64) as usize]);
+                    for (k, t) in p.props.iter_mut() {
+                        let Term::Val(v) = t else { continue };
+                        let Some(x) = v.as_f64() else { continue };
+                        let d = reach(k.as_str());
+                        let moved = match r.below(8) {
+                            0 => x + d,
+                            1 => x - d,
+                            2 => x + d * (1.0 + 1e-15),
+                            3 => x - d * (1.0 - 1e-15),
+                            4 => x + d * 1.5,
+                            5 => x + (r.below(100) as f64 - 50.0) / 10.0,
+                            _ => x,
+                        };
+                        *t = Term::Val(Value::Float(moved));
+                    }
+                    match r.below(10) {
+                        0 => {
+                            p.props.insert(
+                                "hue".into(),
+                                Term::Var {
+                                    var: "h".into(),
+                                    offset: 0,
+                                },
+                            );
+                        }
+                        1 => {
+                            p.props.remove("gaze");
+                        }
+                        _ => {}
+                    }
+                    p
+                };
+                let count = if r.below(4) == 0 {
+                    1 + r.below(8)
+                } else {
+                    9 + r.below(40)
+                };
+                let pats: Vec<Pattern> = (0..count).map(|_| pattern(&mut r)).collect();
+                let bound = Binding(BTreeMap::from([(
+                    "h".to_string(),
+                    Value::Float(r.below(100) as f64),
+                )]));
+                for b in [Binding::default(), bound] {
+                    compared += assert_scanned(&m, &pats, &ws, &b);
+                    let a = Assignment::new(&m, &pats, &ws, &b);
+                    narrowed += usize::from(
+                        m.tolerant() && a.cands.iter().any(|c| !c.is_empty() && c.len() * 4 < n),
+                    );
+                }
+            }
+        }
+        assert!(compared > 10_000, "{compared} classes compared");
+        assert!(narrowed > 100, "{narrowed} assignments narrowed");
     }
 }
