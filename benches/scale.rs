@@ -48,6 +48,34 @@ fn objects_scenario(n: usize, side: i64, one_cell: bool, rules: usize) -> Scenar
     sc
 }
 
+/// A noisy world (issue 9): a `side` × `side` grid of `n` `std::icub` objects, colour blobs
+/// of random hue, saturation, value and area perceived with the library's sensor noise, at
+/// random cells, and a 10 % tolerance; the hand reaches every cell (gaze `5 x`, `5 y`).
+fn noisy_scenario(n: usize, side: i64) -> Scenario {
+    let mut s = format!("dps 1\nuse std::icub\ngrid {side} x {side}\nbody hand {{ at: (0, 0) }}\n");
+    let mut state = 1u64;
+    let mut next = |below: u64| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 33) % below
+    };
+    for i in 0..n {
+        let (x, y) = (next(side as u64), next(side as u64));
+        let mut blob = |name: &str| format!("{name}: {:.1}", next(1000) as f64 / 10.0);
+        let (h, sa, v, a) = (blob("hue"), blob("saturation"), blob("value"), blob("area"));
+        s.push_str(&format!(
+            "object o{i} {{ colour: red, shape: cube, feel: hard, at: ({x}, {y}), {h}, {sa}, {v}, {a} }}\n"
+        ));
+    }
+    s.push_str("agent {\n  tolerance 10%\n  bootstrap reach(x * 5, y * 5) for cell(x, y) expect proprioceptive { gaze_x: x * 5, gaze_y: y * 5 }\n  bootstrap grasp\n  bootstrap release\n}\nexperiment {\n  stage play { run 10 }\n}\n");
+    let path = std::env::temp_dir().join(format!("dps-bench-noisy-{}-{n}.dps", std::process::id()));
+    std::fs::write(&path, s).expect("a temporary scenario");
+    let sc = model::load(&path).unwrap_or_else(|d| panic!("{d}"));
+    let _ = std::fs::remove_file(&path);
+    sc
+}
+
 fn objects(c: &mut Criterion) {
     let mut group = c.benchmark_group("objects");
     group.sample_size(10);
@@ -73,6 +101,17 @@ fn objects(c: &mut Criterion) {
             |b, _| b.iter(|| w.perceive().expect("perceive")),
         );
     }
+    // 1,000 noisy objects: every blob is perceived a little differently each step, so the
+    // whole-world patterns of what the agent learns match nothing exactly (session 15).
+    let sc = noisy_scenario(1000, 20);
+    let mut world = World::new(&sc, 1);
+    let mut agent = Agent::new(sc.agent.clone(), world.spec().clone());
+    for _ in 0..5 {
+        agent.step(&mut world).expect("step");
+    }
+    group.bench_function(BenchmarkId::new("agent step, noisy", 1000), |b| {
+        b.iter(|| agent.step(&mut world).expect("step"))
+    });
     group.finish();
 }
 

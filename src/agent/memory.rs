@@ -1245,8 +1245,13 @@ impl Memory {
 
     /// Count a perceived world state (`C(O_e)`, eq. 3), once per time step.
     pub(crate) fn count_perceived(&mut self, ws: &[Observation]) {
-        let mut keys = BTreeSet::new();
-        for o in ws.iter().filter(|o| !o.body) {
+        // Each key once, however many observations give it: equal observations give equal
+        // keys, so each distinct one is keyed once, and the keys are told apart by hash (the
+        // counts do not depend on the order they are added in).
+        let distinct: super::step_hash::StepSet<&Observation> =
+            ws.iter().filter(|o| !o.body).collect();
+        let mut keys: super::step_hash::StepSet<StatKey> = Default::default();
+        for o in distinct {
             keys.extend(self.perceived_keys(o));
         }
         for k in keys {

@@ -300,8 +300,10 @@ impl Chain {
     }
 }
 
-/// Ranges by sensor, then by property, each level sorted by name.
-type RangesBySensor = Vec<(String, Vec<(String, (f64, f64))>)>;
+/// Ranges by sensor, then by property, each level sorted by name; the names interned
+/// ([`Name`]), so that a name looked up from the same thread's observations is usually found
+/// by its address.
+type RangesBySensor = Vec<(Name, Vec<(Name, (f64, f64))>)>;
 
 /// How property values are compared: exactly, within the agent block's numeric tolerance, or
 /// partially (eq. 1 and its footnote 2).
@@ -326,8 +328,13 @@ impl Matcher {
         // `ranges` is in (sensor, property) order, so each level comes out sorted and unique.
         for ((sensor, prop), r) in &ranges {
             match by_sensor.last_mut() {
-                Some((s, props)) if s == sensor => props.push((prop.clone(), *r)),
-                _ => by_sensor.push((sensor.clone(), vec![(prop.clone(), *r)])),
+                Some((s, props)) if s.as_str() == sensor => {
+                    props.push((Name::from(prop.as_str()), *r))
+                }
+                _ => by_sensor.push((
+                    Name::from(sensor.as_str()),
+                    vec![(Name::from(prop.as_str()), *r)],
+                )),
             }
         }
         Matcher {
@@ -399,56 +406,47 @@ impl Matcher {
     }
 
     /// The observations of `these` with no counterpart alike ([`Matcher::alike`]) among
-    /// `those`, in order. Only observations that can be alike are compared: the same sensor,
-    /// body flag, property names and non-numeric values, and, for the first number with a
-    /// known range, a value at most two tolerance-wide cells apart (alike numbers differ by at
-    /// most one cell). The noisy re-perceptions of n distinct objects then cost about n
+    /// `those`, in order. Only observations that can be alike are compared: `those` are filed
+    /// as an assignment files a state ([`Index`]: by sensor and non-numeric values, each
+    /// ranged number in order of value), and each of `these` is looked up as the pattern of
+    /// exactly itself. The noisy re-perceptions of n distinct objects then cost about n
     /// comparisons, not n² (issue 9).
     pub fn without_alike<'a>(
         &self,
         these: &[&'a Observation],
         those: &[&Observation],
     ) -> Vec<&'a Observation> {
-        type Key<'k> = (&'k str, bool, Vec<(&'k str, Option<&'k Value>)>, i64);
-        // The cell of the first ranged number, or 0 when there is none (then all share one).
-        let cell = |o: &Observation| -> Option<i64> {
-            if self.tolerance <= 0.0 {
-                return None;
-            }
-            o.props.iter().find_map(|(k, v)| {
-                let x = v.as_f64()?;
-                let (lo, hi) = self.range(&o.sensor, k).filter(|(lo, hi)| hi > lo)?;
-                let width = self.tolerance * (hi - lo);
-                (width > 1e-9 && x.is_finite()).then(|| ((x - lo) / width).floor() as i64)
-            })
-        };
-        fn key(o: &Observation, c: i64) -> Key<'_> {
-            let props = o
-                .props
-                .iter()
-                .map(|(k, v)| (k.as_str(), v.as_f64().is_none().then_some(v)))
-                .collect();
-            (o.sensor.as_str(), o.body, props, c)
+        if these.is_empty() || those.is_empty() {
+            return these.to_vec();
         }
-        let mut buckets: StepMap<Key<'_>, Vec<&Observation>> = StepMap::default();
-        for o in those {
-            buckets
-                .entry(key(o, cell(o).unwrap_or(0)))
-                .or_default()
-                .push(o);
-        }
+        // `alike(o, t)` is `t` admitting the pattern of exactly `o` and having no property
+        // more, so `those` are filed as an assignment files a state.
+        let index = Index::new(self, those);
+        let none = Binding::default();
         these
             .iter()
             .copied()
             .filter(|o| {
-                let cells = match cell(o) {
-                    Some(c) => c - 2..=c + 2,
-                    None => 0..=0,
-                };
-                !cells
-                    .filter_map(|c| buckets.get(&key(o, c)))
-                    .any(|b| b.iter().any(|t| self.alike(o, t)))
+                !index
+                    .candidates(self, &Pattern::of(o), &none)
+                    .into_iter()
+                    .any(|i| those[i].props.len() == o.props.len())
             })
+            .collect()
+    }
+
+    /// [`Matcher::without_alike`] by a scan of every pair: the plain definition the index is
+    /// held to.
+    #[cfg(test)]
+    fn without_alike_scanned<'a>(
+        &self,
+        these: &[&'a Observation],
+        those: &[&Observation],
+    ) -> Vec<&'a Observation> {
+        these
+            .iter()
+            .copied()
+            .filter(|o| !those.iter().any(|t| self.alike(o, t)))
             .collect()
     }
 
@@ -568,9 +566,19 @@ impl Matcher {
         }
         let mut used = vec![false; ws.len()];
         for p in pats {
-            match (0..ws.len()).find(|&i| !used[i] && self.admits(p, &ws[i], b)) {
+            // One pass: the first free observation that admits `p`, else whether a used one
+            // does (then only a full assignment can tell).
+            let mut taken = false;
+            let free = (0..ws.len()).find(|&i| {
+                if !self.admits(p, &ws[i], b) {
+                    return false;
+                }
+                taken |= used[i];
+                !used[i]
+            });
+            match free {
                 Some(i) => used[i] = true,
-                None if ws.iter().any(|o| self.admits(p, o, b)) => return None,
+                None if taken => return None,
                 None => return Some(false),
             }
         }
@@ -817,8 +825,8 @@ impl<'a> Assignment<'a> {
 /// The observations of a state filed so that a pattern is compared (`admits`) only with those
 /// that could admit it: by sensor and body flag, by each value compared exactly, without a
 /// tolerance by whole content, and with one by each ranged number in order of value.
-struct Index<'w> {
-    ws: &'w [Observation],
+struct Index<'w, O> {
+    ws: &'w [O],
     by_sensor: StepMap<(&'w str, bool), Vec<usize>>,
     by_value: StepMap<(&'w str, &'w str, &'w Value), Vec<usize>>,
     /// Without a tolerance, the observations by their whole content (hashed), and whether all
@@ -879,8 +887,8 @@ impl Narrow<'_> {
     }
 }
 
-impl<'w> Index<'w> {
-    fn new(m: &Matcher, ws: &'w [Observation]) -> Self {
+impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
+    fn new(m: &Matcher, ws: &'w [O]) -> Self {
         let exact = !m.tolerant();
         let mut index = Index {
             ws,
@@ -894,6 +902,7 @@ impl<'w> Index<'w> {
         // Whether a sensor's property is ranged (the tolerance's reach), asked once each.
         let mut ranged: StepMap<(&str, &str), bool> = StepMap::default();
         for (i, o) in ws.iter().enumerate() {
+            let o: &'w Observation = o.borrow();
             index
                 .by_sensor
                 .entry((&o.sensor, o.body))
@@ -962,7 +971,7 @@ impl<'w> Index<'w> {
             return self.by_content.get(&h).map_or_else(Vec::new, |l| {
                 l.iter()
                     .copied()
-                    .filter(|&i| m.admits(p, &ws[i], b))
+                    .filter(|&i| m.admits(p, ws[i].borrow(), b))
                     .collect()
             });
         }
@@ -1018,7 +1027,8 @@ impl<'w> Index<'w> {
         // Only runs test a candidate (the lists hold nothing `admits` would not refuse).
         narrows.retain(|n| matches!(n, Narrow::Run { .. }));
         narrows.sort_by_key(|n| n.len());
-        let admitted = |i: &usize| narrows.iter().all(|n| n.holds(*i)) && m.admits(p, &ws[*i], b);
+        let admitted =
+            |i: &usize| narrows.iter().all(|n| n.holds(*i)) && m.admits(p, ws[*i].borrow(), b);
         match base {
             Narrow::List(l) => l.iter().copied().filter(admitted).collect(),
             Narrow::Run { numbers, run, .. } => {
@@ -1035,11 +1045,15 @@ impl<'w> Index<'w> {
     }
 }
 
-/// The entry named `name` of a list sorted by name with each name once: compared for equality
-/// in a short list, by binary search in a long one.
-fn find<'l, T>(list: &'l [(String, T)], name: &str) -> Option<&'l (String, T)> {
+/// The entry named `name` of a list sorted by name with each name once. In a short list, first
+/// by address (the same interned text: the same name), then compared for equality; in a long
+/// one by binary search.
+fn find<'l, T>(list: &'l [(Name, T)], name: &str) -> Option<&'l (Name, T)> {
     if list.len() <= 8 {
-        list.iter().find(|(n, _)| n == name)
+        let same_text = |n: &Name| std::ptr::eq(n.as_str(), name);
+        list.iter()
+            .find(|(n, _)| same_text(n))
+            .or_else(|| list.iter().find(|(n, _)| n.as_str() == name))
     } else {
         list.binary_search_by(|(n, _)| n.as_str().cmp(name))
             .ok()
@@ -1215,11 +1229,7 @@ mod tests {
                 let b: Vec<Observation> = (0..r.below(12)).map(|_| noisy(&mut r)).collect();
                 let (a, b): (Vec<&Observation>, Vec<&Observation>) =
                     (a.iter().collect(), b.iter().collect());
-                let scanned: Vec<&Observation> = a
-                    .iter()
-                    .copied()
-                    .filter(|o| !b.iter().any(|t| m.alike(o, t)))
-                    .collect();
+                let scanned = m.without_alike_scanned(&a, &b);
                 assert_eq!(m.without_alike(&a, &b), scanned);
                 kept_some += usize::from(!scanned.is_empty() && scanned.len() < a.len());
             }

@@ -480,9 +480,16 @@ impl World {
         }
     }
 
-    fn observe(&mut self, sensor: &str, body: bool, fields: &[FieldDef], env: &Env) -> Observation {
+    /// One observation of a sensor: `names` holds the sensor's name, then its fields'.
+    fn observe(
+        &mut self,
+        names: &[body::Name],
+        body: bool,
+        fields: &[FieldDef],
+        env: &Env,
+    ) -> Observation {
         let mut props = body::Props::new();
-        for f in fields {
+        for (f, name) in fields.iter().zip(names.iter().skip(1)) {
             let Some(v) = self.eval(&f.value, env) else {
                 continue;
             };
@@ -497,15 +504,26 @@ impl World {
                 _ => v,
             };
             if let Some(o) = to_observed(&v) {
-                props.insert(body::Name::from(f.name.as_str()), o);
+                props.insert(name.clone(), o);
             }
         }
         Observation {
-            sensor: body::Name::from(sensor),
+            sensor: names
+                .first()
+                .cloned()
+                .unwrap_or_else(|| body::Name::from("")),
             body,
             props,
         }
     }
+}
+
+/// A sensor's name, then its fields' names, as observations carry them.
+fn sensor_names(sensor: &str, fields: &[FieldDef]) -> Vec<body::Name> {
+    std::iter::once(sensor)
+        .chain(fields.iter().map(|f| f.name.as_str()))
+        .map(body::Name::from)
+        .collect()
 }
 
 /// The kind of entity an expression refers to, given the kinds of the binder slots.
@@ -873,7 +891,7 @@ impl World {
         }
         // Emitted observations report the world as the rules saw it: before the step.
         for (sensor, fields, env) in emits {
-            let o = self.observe(&sensor, false, &fields, &env);
+            let o = self.observe(&sensor_names(&sensor, &fields), false, &fields, &env);
             self.emitted.push(o);
         }
         self.clock += 1;
@@ -994,8 +1012,10 @@ impl Body for World {
                 envs.push(env.clone());
                 true
             });
+            // The sensor's and its fields' names, interned once for all its observations.
+            let names = sensor_names(&s.name, &s.fields);
             for env in envs {
-                out.push(self.observe(&s.name, s.body, &s.fields, &env));
+                out.push(self.observe(&names, s.body, &s.fields, &env));
             }
         }
         self.model.sensors = sensors;
