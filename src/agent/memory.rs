@@ -1025,7 +1025,13 @@ impl Memory {
         v
     }
 
-    /// The chain with these members, registering it (Alg. 2, line 17) if it is new.
+    /// Whether the pre/post graph has an edge from `id`, without building its link list as
+    /// [`Memory::links`] does (most bootstrap reaches have none: the chain search skips them).
+    pub(crate) fn has_links(&self, id: SchemaId) -> bool {
+        let n = NodeIndex::new(id.0 as usize);
+        n.index() < self.index.graph.node_count() && self.index.graph.edges(n).next().is_some()
+    }
+
     /// The chain with these members, registering it (Alg. 2, line 17) if it is new. Chains
     /// found in this step are never forgotten in it; when the never-run chains outgrow
     /// `readings.chain_store`, those found longest ago are forgotten (docs/model.md).

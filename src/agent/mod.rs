@@ -1121,7 +1121,7 @@ impl Agent {
                 });
                 // A start with no out-links (most bootstrap reaches: nothing links from a
                 // schema whose prediction is the body alone) leads nowhere: not searched.
-                if own.is_none() && !self.has_out_links(s) {
+                if own.is_none() && !self.memory.has_links(s) {
                     continue;
                 }
                 let kept = cache.find(s, &own, left);
@@ -1212,14 +1212,6 @@ impl Agent {
         cache.drop_unused(now);
         self.paths = cache;
         ids
-    }
-
-    /// Whether the pre/post graph has an edge from `s` (without building its link list, as
-    /// `Memory::links` does).
-    fn has_out_links(&self, s: SchemaId) -> bool {
-        let graph = &self.memory.index.graph;
-        let n = petgraph::graph::NodeIndex::new(s.0 as usize);
-        n.index() < graph.node_count() && graph.edges(n).next().is_some()
     }
 
     /// `failure: actions`: whether a chain of these members has the action sequence of a chain
