@@ -390,3 +390,109 @@ fn predicted_bootstrap_links_start_a_chain_from_the_reset_world() {
         }
     }
 }
+
+#[test]
+fn effects_post_counts_a_bystander_as_no_failure_but_as_news() {
+    // As `effects_success_ignores_a_bystander_that_moved`: the learned reach 1 3 runs again
+    // after the ball it remembers at (4, 4) was moved to (0, 4). `effects` and `effects_post`
+    // both count it a success (the hand is at the cube, as before); `effects` learns nothing
+    // from it, `effects_post` learns the world as it now is (its postconditions did not hold),
+    // as `post` does from its failure.
+    use dps::agent::config::{AgentConfig, Conditions, Success};
+    for (success, ok, learns) in [
+        (Success::Post, false, true),
+        (Success::Effects, true, false),
+        (Success::EffectsPost, true, true),
+    ] {
+        let (mut g, cfg) = common::exp2();
+        g.objects
+            .push(common::obj("ball", "blue", "ball", "soft", true, 4, 4));
+        let mut cfg = AgentConfig {
+            bootstrap: vec![common::reach_to(1, 3)],
+            ..cfg
+        };
+        cfg.readings.conditions = Conditions::Focus;
+        cfg.readings.success = success;
+        let mut a = Agent::new(cfg, g.spec().clone());
+        let first = a.step(&mut g).unwrap();
+        assert_eq!(first.learned.len(), 1, "{:?}", first.learned);
+        g.hand = (0, 0);
+        let ball = g.objects.iter_mut().find(|o| o.name == "ball").unwrap();
+        ball.x = 0;
+        let again = a.step(&mut g).unwrap();
+        assert_eq!(again.id, first.learned[0]);
+        assert_eq!(again.success, ok, "{success:?}");
+        assert_eq!(
+            !again.learned.is_empty(),
+            learns,
+            "{success:?}: {:?}",
+            again.learned
+        );
+        let learned = &a.memory().schemas()[a.memory().schemas().len() - 1];
+        if learns {
+            // What it learned remembers the ball where it is now.
+            let post: Vec<String> = learned.post.iter().map(|p| p.to_string()).collect();
+            assert!(
+                post.iter()
+                    .any(|p| p.contains("blue") && p.contains("x: 0")),
+                "{post:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn part_recency_makes_a_regrouping_of_a_run_chain_as_recent_as_that_run() {
+    // Play Experiment 2 under the default preset for 300 steps (on after the cube is gone).
+    // Whenever a chain ran to its end at step t,
+    // a never-run chain in step t + 1 whose actions ran one after another in it has
+    // `recency: part`'s T_last = t, so its λ term is eq. 7's e^(−1.1 t / (t + 1)) times what it
+    // is under `recency: eq7` (T_last = 0): the same chain, in the same memory and world.
+    use dps::agent::config::{ExcitationModel, Recency};
+    let (mut g, mut cfg) = common::exp2();
+    cfg.set_excitation(ExcitationModel::Play);
+    assert_eq!(cfg.readings.recency, Recency::Part);
+    let mut eq7 = cfg.clone();
+    eq7.readings.recency = Recency::Eq7;
+    let mut a = Agent::new(cfg, g.spec().clone());
+    let mut ran: Vec<String> = Vec::new();
+    let mut last: Option<(u64, Vec<String>)> = None;
+    let mut compared = 0;
+    for _ in 0..300 {
+        let mut b = Agent::with_memory(eq7.clone(), g.spec().clone(), a.memory().clone());
+        let mut g2 = g.clone();
+        let st = a.step(&mut g).unwrap();
+        if let Some((t, actions)) = last.take() {
+            let plain = b.step(&mut g2).unwrap();
+            let factor = (-1.1 * t as f64 / (t + 1) as f64).exp();
+            let stretch = |c: &[String]| c.len() >= 2 && actions.windows(c.len()).any(|w| w == c);
+            for c in st.candidates.iter().filter(|c| {
+                c.kind == StepKind::Chain && !ran.contains(&c.id) && stretch(&c.actions)
+            }) {
+                let same = plain
+                    .candidates
+                    .iter()
+                    .find(|d| d.id == c.id)
+                    .expect("the same chain is a candidate under eq7");
+                assert!(
+                    (c.lambda - factor * same.lambda).abs() < 1e-9,
+                    "{}: {} vs {factor} × {}",
+                    c.id,
+                    c.lambda,
+                    same.lambda
+                );
+                compared += usize::from(same.lambda > 0.0);
+            }
+        }
+        if st.kind == StepKind::Chain {
+            ran.push(st.id.clone());
+            if st.members.iter().all(|m| m.ran) {
+                last = Some((st.time, st.actions.iter().map(|x| x.to_string()).collect()));
+            }
+        }
+    }
+    assert!(
+        compared > 0,
+        "no never-run stretch of a run chain was a candidate"
+    );
+}

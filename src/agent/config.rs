@@ -253,6 +253,12 @@ switch! {
         /// As `actions`, for a chain that has never run only: it inherits `T_last` and `C_r`
         /// from the chains run with its action sequence; a chain that ran keeps its own.
         Inherit = "inherit",
+        /// Eq. 7's, and a chain that has never run last ran when its action sequence last ran
+        /// inside a chain that did (as consecutive members of it): a new chain that only
+        /// re-groups what a chain just did, or adds a step to it, is not new behaviour. What
+        /// was done as single schemas does not count, so a chain of steps that play did one
+        /// by one is still new when it is first put together (section 2.9).
+        Part = "part",
     }
 }
 
@@ -332,6 +338,11 @@ switch! {
         /// whether a chain reflex goes on after it (section 2.2.1): a chain is not stopped by a
         /// bystander its member's whole-world postconditions remember elsewhere.
         Chains = "chains",
+        /// `effects` for whether it succeeded (`S_r`, and whether a chain reflex goes on), and
+        /// learned from, as under `post`, whenever the world after does not match its
+        /// postconditions (section 2: "the postconditions of a schema do not match the
+        /// resulting phenomena"): a bystander that differs is no failure, but it is news.
+        EffectsPost = "effects_post",
     }
 }
 
@@ -581,6 +592,8 @@ impl Readings {
         diff: Diff::Changed,
         bootstrap_links: BootstrapLinks::Predicted,
         change: Change::Tolerant,
+        success: Success::EffectsPost,
+        recency: Recency::Part,
         ..Readings::PAPER
     };
 

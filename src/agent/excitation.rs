@@ -507,7 +507,8 @@ fn chain_recency(r: Recency, last_run: u64, now: u64) -> f64 {
         | Recency::Actions
         | Recency::Members
         | Recency::Freshest
-        | Recency::Inherit => (-1.1 * ratio(last_run, now)).exp(),
+        | Recency::Inherit
+        | Recency::Part => (-1.1 * ratio(last_run, now)).exp(),
         Recency::Elapsed if last_run == 0 => 1.0,
         Recency::Elapsed => 1.0 - (-(now.saturating_sub(last_run) as f64) / 3.0).exp(),
     }

@@ -108,6 +108,8 @@ pub struct Memory {
     pub(crate) context: String,
     /// `links: experienced`: the schemas that ran (or were learned) right after one another.
     pub(crate) successions: BTreeSet<(SchemaId, SchemaId)>,
+    /// `recency: part`: when each action sequence last ran inside a chain.
+    pub(crate) part_runs: super::part_runs::PartRuns,
     /// `chain_members: generalised`: the generalised forms of the chains that succeeded.
     pub(crate) general_chains: super::transfer::GeneralChains,
     /// `generalised_stats: bound`: each generalised schema's runs and last run per perception
@@ -135,6 +137,8 @@ struct MemoryData {
     stats: Vec<(StatKey, Stat)>,
     #[serde(default)]
     successions: Vec<(SchemaId, SchemaId)>,
+    #[serde(default)]
+    part_runs: Vec<(Vec<super::schema::ActionTemplate>, u64)>,
     #[serde(default)]
     bound_runs: Vec<((SchemaId, StatKey), (u32, u64))>,
     #[serde(default)]
@@ -192,6 +196,7 @@ impl From<MemoryData> for Memory {
                 .into_iter()
                 .filter(|(a, b)| (a.0 as usize) < n && (b.0 as usize) < n)
                 .collect(),
+            part_runs: super::part_runs::PartRuns::from_saved(d.part_runs),
             general_chains: Default::default(),
             bound_runs: d
                 .bound_runs
@@ -345,6 +350,9 @@ impl Memory {
         st.serialize_field("stats", &Stats(&self.stats))?;
         if !self.successions.is_empty() {
             st.serialize_field("successions", &self.successions)?;
+        }
+        if !self.part_runs.is_empty() {
+            st.serialize_field("part_runs", &self.part_runs.saved())?;
         }
         if !self.bound_runs.is_empty() {
             struct Runs<'a>(&'a BTreeMap<(SchemaId, StatKey), (u32, u64)>);
@@ -590,6 +598,7 @@ impl Memory {
             index: Index::default(),
             context: String::new(),
             successions: BTreeSet::new(),
+            part_runs: Default::default(),
             general_chains: Default::default(),
             bound_runs: BTreeMap::new(),
             programs: Default::default(),

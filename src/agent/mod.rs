@@ -18,6 +18,7 @@ mod hierarchy;
 mod json_split;
 mod links;
 pub mod memory;
+mod part_runs;
 mod path_cache;
 pub mod plan;
 #[cfg(test)]
@@ -640,7 +641,20 @@ impl Agent {
                     })
                 })
                 .flatten();
-            let c = pooled.as_ref().unwrap_or(c);
+            // `recency: part`: a never-run chain last ran when its actions last ran, one
+            // after another, inside a chain that did.
+            let part =
+                (self.config.readings.recency == Recency::Part && c.activations == 0).then(|| {
+                    let last = self
+                        .memory
+                        .part_runs
+                        .last_run(members.iter().map(|m| &m.action));
+                    Chain {
+                        last_run: last.max(c.last_run),
+                        ..c.clone()
+                    }
+                });
+            let c = pooled.as_ref().or(part.as_ref()).unwrap_or(c);
             let scores = excitation::score_chain(&ctx, c, &members, statics, object.flatten());
             let scored = Scored {
                 pick: Pick::Chain {
@@ -1534,6 +1548,16 @@ impl Agent {
             .iter()
             .map(|m| self.memory.schema(*m).action.clone())
             .collect();
+        if self.config.readings.recency == Recency::Part {
+            // The members that ran (a failure ends the run), as `recency: part` counts them.
+            let ran: Vec<ActionTemplate> = members
+                .iter()
+                .zip(outcomes.iter())
+                .take_while(|(_, o)| o.ran)
+                .map(|(m, _)| self.memory.schema(*m).action.clone())
+                .collect();
+            self.memory.part_runs.record(&ran, now);
+        }
         if matches!(
             self.config.readings.recency,
             Recency::Actions | Recency::Inherit
@@ -1610,8 +1634,15 @@ impl Agent {
         let s = self.memory.schema(id);
         // Under `effects`, what it brought about came about again and what it changed or
         // removed is gone (docs/model.md, "Success"): a bystander that differs is no failure.
-        let by_effects = self.config.readings.success == Success::Effects;
+        let reading = self.config.readings.success;
+        let by_effects = matches!(reading, Success::Effects | Success::EffectsPost);
         let success = self.came_about(s, binding, after, by_effects);
+        // `effects_post`: learned from whenever the postconditions do not hold, success or not.
+        let as_predicted = if reading == Success::EffectsPost {
+            self.came_about(s, binding, after, false)
+        } else {
+            success
+        };
         // The schema's focus as observed afterwards: it appeared in a schema (eq. 3).
         let mut featured: Vec<Observation> = after
             .iter()
@@ -1681,7 +1712,7 @@ impl Agent {
             self.memory.record_bound_run(id, &action, &here, now);
         }
         let mut learned = Vec::new();
-        if changed && (!success || unpredicted) {
+        if changed && (!as_predicted || unpredicted) {
             let focus = focus_of(self);
             let new = Schema {
                 id: SchemaId(0),
