@@ -590,6 +590,8 @@ impl Agent {
         let best_member = self.config.readings.chain == ChainScore::Eq8Max;
         let mut parts: StepMap<(SchemaId, bool), Option<excitation::ObjectPart>> =
             StepMap::default();
+        // `recency: part`: each member's action as `PartRuns` keys it, memoised per member.
+        let mut action_ids: StepMap<SchemaId, Option<u32>> = StepMap::default();
         // One buffer for every chain's members (a chain is scored from them, then dropped).
         let mut members: Vec<&Schema> = Vec::new();
         // `paths: best`: per last member, the slot of its best path so far and that path's
@@ -645,10 +647,12 @@ impl Agent {
             // after another, inside a chain that did.
             let part =
                 (self.config.readings.recency == Recency::Part && c.activations == 0).then(|| {
-                    let last = self
-                        .memory
-                        .part_runs
-                        .last_run(members.iter().map(|m| &m.action));
+                    let runs = &self.memory.part_runs;
+                    let last = runs.last_run_of(members.iter().map(|m| {
+                        *action_ids
+                            .entry(m.id)
+                            .or_insert_with(|| runs.action_id(&m.action))
+                    }));
                     Chain {
                         last_run: last.max(c.last_run),
                         ..c.clone()

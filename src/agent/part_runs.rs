@@ -11,13 +11,16 @@
 use std::collections::BTreeMap;
 
 use super::schema::ActionTemplate;
+use super::step_hash::StepMap;
 
 /// The last step at which each action sequence (two or more actions) ran inside a chain.
+/// Hashed: every never-run candidate chain is looked up in every step. Only
+/// [`PartRuns::saved`] iterates, and it sorts.
 #[derive(Clone, Debug, Default)]
 pub struct PartRuns {
     /// Each action seen, by a small number, so sequences are keyed by numbers.
-    ids: BTreeMap<ActionTemplate, u32>,
-    last: BTreeMap<Vec<u32>, u64>,
+    ids: StepMap<ActionTemplate, u32>,
+    last: StepMap<Vec<u32>, u64>,
 }
 
 impl PartRuns {
@@ -34,15 +37,44 @@ impl PartRuns {
     }
 
     /// When this action sequence last ran inside a chain; 0 if it never did.
+    #[cfg(test)]
     pub fn last_run<'a>(&self, actions: impl IntoIterator<Item = &'a ActionTemplate>) -> u64 {
-        let mut key: Vec<u32> = Vec::with_capacity(8);
-        for a in actions {
-            match self.ids.get(a) {
-                Some(&id) => key.push(id),
-                None => return 0,
+        self.last_run_of(actions.into_iter().map(|a| self.action_id(a)))
+    }
+
+    /// The number an action is keyed by, if it ever ran inside a chain (a caller looking up
+    /// many chains of the same schemas keeps these, instead of hashing actions again).
+    pub fn action_id(&self, a: &ActionTemplate) -> Option<u32> {
+        self.ids.get(a).copied()
+    }
+
+    /// [`PartRuns::last_run`] by [`PartRuns::action_id`]s.
+    pub fn last_run_of(&self, ids: impl IntoIterator<Item = Option<u32>>) -> u64 {
+        // The key is built on the stack: chains are at most a few schemas long (a chain of
+        // chains may be longer, and then takes the heap).
+        let mut short = [0u32; 8];
+        let mut long: Vec<u32> = Vec::new();
+        let mut n = 0;
+        for id in ids {
+            let Some(id) = id else {
+                return 0;
+            };
+            if n < short.len() {
+                short[n] = id;
+            } else {
+                if long.is_empty() {
+                    long.extend_from_slice(&short);
+                }
+                long.push(id);
             }
+            n += 1;
         }
-        self.last.get(key.as_slice()).copied().unwrap_or(0)
+        let key = if n <= short.len() {
+            &short[..n]
+        } else {
+            &long[..]
+        };
+        self.last.get(key).copied().unwrap_or(0)
     }
 
     pub fn is_empty(&self) -> bool {
@@ -107,6 +139,18 @@ mod tests {
         runs.record([&r, &o], 9);
         assert_eq!(runs.last_run([&r, &o]), 9);
         assert_eq!(runs.last_run([&g, &r]), 7);
+    }
+
+    #[test]
+    fn a_chain_of_chains_longer_than_the_stack_key_is_looked_up_too() {
+        let acts: Vec<ActionTemplate> = (0..10).map(|i| act(&format!("a{i}"))).collect();
+        let mut runs = PartRuns::default();
+        runs.record(&acts, 4);
+        assert_eq!(runs.last_run(&acts[1..10]), 4);
+        assert_eq!(runs.last_run(&acts[..8]), 4);
+        let mut other = acts[..9].to_vec();
+        other.push(act("a0"));
+        assert_eq!(runs.last_run(&other), 0);
     }
 
     #[test]
