@@ -216,9 +216,10 @@ fn goal_reader(world: &World, text: &str, scenario: &mut dps::model::Scenario) -
     GoalReader::new(world, &goal)
 }
 
-#[test]
-fn a_step_that_does_not_go_as_predicted_is_planned_again() {
-    let mut scenario = dps::model::load(std::path::Path::new("scenarios/experiment-2-sim.dps"))
+/// Experiment 2 (simulator) played once with seed 1, and a fresh world: the scenario, the
+/// world, and an agent with what play learned.
+fn exp2_after_play() -> (dps::model::Scenario, World, Agent) {
+    let scenario = dps::model::load(std::path::Path::new("scenarios/experiment-2-sim.dps"))
         .unwrap_or_else(|d| panic!("{d}"));
     let (learned, _) = dps::experiment::sim::simulate(
         &scenario,
@@ -228,9 +229,15 @@ fn a_step_that_does_not_go_as_predicted_is_planned_again() {
         &RunOptions::default(),
     )
     .unwrap_or_else(|e| panic!("{e}"));
-    let mut world = World::new(&scenario, 1);
+    let world = World::new(&scenario, 1);
     let spec = world.spec().clone();
-    let mut agent = Agent::with_memory(learned.config().clone(), spec, learned.memory().clone());
+    let agent = Agent::with_memory(learned.config().clone(), spec, learned.memory().clone());
+    (scenario, world, agent)
+}
+
+#[test]
+fn a_step_that_does_not_go_as_predicted_is_planned_again() {
+    let (mut scenario, mut world, mut agent) = exp2_after_play();
     let mut pursuit = dps::agent::plan::Pursuit::default();
     let mut actions = Vec::new();
     for i in 0..8 {
@@ -364,4 +371,38 @@ fn generalised_schemas_take_the_cube_from_where_it_never_was_on_the_first_try() 
     assert!(generalised(&fetch[0].id), "{}", fetch[0].id);
     assert!(generalised(&fetch[1].id), "{}", fetch[1].id);
     assert!(!generalised(&fetch[2].id));
+}
+
+#[test]
+fn an_interrupt_ends_a_plan_before_the_agent_acts() {
+    // A goal stage's search looks at the run's stop flag as it settles states. Here the flag
+    // is set while the search runs (by the goal test of its first state): the step ends with
+    // an error and nothing is done in the world; without the flag the same step acts.
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let (mut scenario, mut world, agent) = exp2_after_play();
+    let reader = goal_reader(&world, "gone(cube)", &mut scenario);
+    let before = world.state();
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut pursuit = dps::agent::plan::Pursuit::stoppable(stop.clone());
+    let goal = |ws: &[Observation]| {
+        stop.store(true, Ordering::SeqCst);
+        reader.holds_in(ws)
+    };
+    let mut a = agent.clone();
+    let step = a.step_towards(&mut world, &goal, &mut pursuit);
+    assert!(step.is_err(), "{step:?}");
+    assert_eq!(world.state(), before, "nothing was done");
+    assert_eq!(a.memory().schemas().len(), agent.memory().schemas().len());
+    // The same step, never interrupted, acts.
+    let mut b = agent.clone();
+    let mut calm = dps::agent::plan::Pursuit::default();
+    let step = b
+        .step_towards(
+            &mut world,
+            &|ws: &[Observation]| reader.holds_in(ws),
+            &mut calm,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(step.actions[0].to_string(), "reach 1 3");
 }

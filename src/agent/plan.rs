@@ -27,6 +27,8 @@
 use std::cmp::Ordering;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 use super::config::{Conditions, Links};
 use super::schema::{Binding, ChainId, Schema, SchemaId};
@@ -84,9 +86,20 @@ pub struct Pursuit {
     last: Option<(Vec<Observation>, SchemaId, Vec<Observation>)>,
     /// Refuted moves so far.
     refuted: u32,
+    /// Set when the run is interrupted (Ctrl-C, SIGTERM): a search looks at it as it goes, so
+    /// stopping does not wait for a plan over thousands of predicted states.
+    stop: Option<Arc<AtomicBool>>,
 }
 
 impl Pursuit {
+    /// A pursuit whose searches end as soon as `stop` is set.
+    pub fn stoppable(stop: Arc<AtomicBool>) -> Pursuit {
+        Pursuit {
+            stop: Some(stop),
+            ..Pursuit::default()
+        }
+    }
+
     /// How many moves failed so far.
     pub fn failures(&self) -> usize {
         self.failed.len()
@@ -105,6 +118,8 @@ pub enum NoPlan {
     },
     /// The search settled [`MAX_PLAN_STATES`] states without reaching the goal.
     Budget { explored: usize },
+    /// The run was interrupted while the search went on.
+    Interrupted { explored: usize },
 }
 
 /// A node of the search: a predicted state, how it was reached and at what cost.
@@ -195,15 +210,17 @@ impl Agent {
         ws: &[Observation],
         goal: &dyn Fn(&[Observation]) -> bool,
     ) -> Result<Plan, NoPlan> {
-        self.plan_avoiding(ws, goal, &BTreeSet::new())
+        self.plan_avoiding(ws, goal, &BTreeSet::new(), None)
     }
 
-    /// [`Agent::plan`] without the moves in `failed` (a schema from a state).
+    /// [`Agent::plan`] without the moves in `failed` (a schema from a state), ending early
+    /// when `stop` is set.
     fn plan_avoiding(
         &self,
         ws: &[Observation],
         goal: &dyn Fn(&[Observation]) -> bool,
         failed: &BTreeSet<(Vec<Observation>, SchemaId)>,
+        stop: Option<&AtomicBool>,
     ) -> Result<Plan, NoPlan> {
         // A schema refuted k times in this pursuit costs 2^k times more (module docs).
         let mut refuted: BTreeMap<SchemaId, i32> = BTreeMap::new();
@@ -242,6 +259,10 @@ impl Agent {
             }
             if explored >= MAX_PLAN_STATES {
                 return Err(NoPlan::Budget { explored });
+            }
+            // One load per settled state: nothing beside the 0.5 ms a big world's state costs.
+            if stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst)) {
+                return Err(NoPlan::Interrupted { explored });
             }
             for (c, via, next) in self.moves(nodes[n].state, &by_first, &mut states) {
                 let total = nodes[n].cost + c * penalty(&via);
@@ -691,7 +712,14 @@ impl Agent {
             .as_ref()
             .is_some_and(|p| !p.steps.is_empty() && p.start == now_state);
         if !on_track {
-            pursuit.plan = self.plan_avoiding(&ws, goal, &pursuit.failed).ok();
+            let stop = pursuit.stop.clone();
+            match self.plan_avoiding(&ws, goal, &pursuit.failed, stop.as_deref()) {
+                // Nothing was done: the caller sees its stop flag and ends the run.
+                Err(NoPlan::Interrupted { .. }) => {
+                    return Err(BodyError::new("interrupted while planning"));
+                }
+                found => pursuit.plan = found.ok(),
+            }
         }
         let Some(p) = pursuit.plan.as_mut().filter(|p| !p.steps.is_empty()) else {
             pursuit.plan = None;

@@ -86,7 +86,9 @@ pub fn run(args: &PlanArgs) -> CmdResult {
     let at = SourceSpan::from((0, args.goal.len()));
     let plan = match agent.plan(&ws, &|s| reader.holds_in(s)) {
         Ok(p) => p,
-        Err(NoPlan::Budget { explored }) => {
+        // `Agent::plan` has no stop flag (Ctrl-C ends `dps plan` at once), so it is never
+        // interrupted; were it, it would have given up as at the budget.
+        Err(NoPlan::Budget { explored } | NoPlan::Interrupted { explored }) => {
             return Err(PlanError::Budget {
                 goal: args.goal.clone(),
                 explored,

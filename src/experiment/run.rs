@@ -103,7 +103,10 @@ fn run_stage(
     }
     let mut steps = 0u32;
     // A goal stage's plan, kept while the world goes as it predicted, and its failed moves.
-    let mut pursuit = crate::agent::plan::Pursuit::default();
+    let mut pursuit = match &options.stop {
+        Some(stop) => crate::agent::plan::Pursuit::stoppable(stop.clone()),
+        None => crate::agent::plan::Pursuit::default(),
+    };
     let reason = loop {
         if let Some(cond) = &stage.until
             && env.holds(cond).map_err(fail(*executed))?
@@ -139,8 +142,24 @@ fn run_stage(
                 agent.step_towards(env.body(), &goal, &mut pursuit)
             }
             None => agent.step(env.body()),
-        }
-        .map_err(fail(*executed + 1))?;
+        };
+        // An interrupt that ended a plan (or a wait for the robot) is the interrupt, not a
+        // failure of the body.
+        let stopped = || {
+            options
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::SeqCst))
+        };
+        let step = match step {
+            Err(_) if stopped() => {
+                return Err(RunError::Interrupted {
+                    stage: stage.name.clone(),
+                    step: *executed,
+                });
+            }
+            other => other.map_err(fail(*executed + 1))?,
+        };
         *executed += 1;
         steps += 1;
         let mut record = step_record(
