@@ -1554,13 +1554,8 @@ impl Agent {
             .collect();
         if self.config.readings.recency == Recency::Part {
             // The members that ran (a failure ends the run), as `recency: part` counts them.
-            let ran: Vec<ActionTemplate> = members
-                .iter()
-                .zip(outcomes.iter())
-                .take_while(|(_, o)| o.ran)
-                .map(|(m, _)| self.memory.schema(*m).action.clone())
-                .collect();
-            self.memory.part_runs.record(&ran, now);
+            let ran = outcomes.iter().take_while(|o| o.ran).count().min(key.len());
+            self.memory.part_runs.record(&key[..ran], now);
         }
         if matches!(
             self.config.readings.recency,

@@ -712,8 +712,7 @@ impl Agent {
             .as_ref()
             .is_some_and(|p| !p.steps.is_empty() && p.start == now_state);
         if !on_track {
-            let stop = pursuit.stop.clone();
-            match self.plan_avoiding(&ws, goal, &pursuit.failed, stop.as_deref()) {
+            match self.plan_avoiding(&ws, goal, &pursuit.failed, pursuit.stop.as_deref()) {
                 // Nothing was done: the caller sees its stop flag and ends the run.
                 Err(NoPlan::Interrupted { .. }) => {
                     return Err(BodyError::new("interrupted while planning"));

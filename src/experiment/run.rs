@@ -107,6 +107,17 @@ fn run_stage(
         Some(stop) => crate::agent::plan::Pursuit::stoppable(stop.clone()),
         None => crate::agent::plan::Pursuit::default(),
     };
+    // Whether the run was interrupted (Ctrl-C, SIGTERM), and the error that ends it then.
+    let stopped = || {
+        options
+            .stop
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::SeqCst))
+    };
+    let interrupted = |step: u32| RunError::Interrupted {
+        stage: stage.name.clone(),
+        step,
+    };
     let reason = loop {
         if let Some(cond) = &stage.until
             && env.holds(cond).map_err(fail(*executed))?
@@ -121,15 +132,8 @@ fn run_stage(
         if stage.limit.is_some_and(|limit| steps >= limit) {
             break EndReason::Limit;
         }
-        if options
-            .stop
-            .as_ref()
-            .is_some_and(|s| s.load(Ordering::SeqCst))
-        {
-            return Err(RunError::Interrupted {
-                stage: stage.name.clone(),
-                step: *executed,
-            });
+        if stopped() {
+            return Err(interrupted(*executed));
         }
         let before = if options.candidates {
             env.state()
@@ -145,19 +149,8 @@ fn run_stage(
         };
         // An interrupt that ended a plan (or a wait for the robot) is the interrupt, not a
         // failure of the body.
-        let stopped = || {
-            options
-                .stop
-                .as_ref()
-                .is_some_and(|s| s.load(Ordering::SeqCst))
-        };
         let step = match step {
-            Err(_) if stopped() => {
-                return Err(RunError::Interrupted {
-                    stage: stage.name.clone(),
-                    step: *executed,
-                });
-            }
+            Err(_) if stopped() => return Err(interrupted(*executed)),
             other => other.map_err(fail(*executed + 1))?,
         };
         *executed += 1;
