@@ -11,7 +11,7 @@ use super::config::{
     Weights,
 };
 use super::memory::{Memory, StatKey};
-use super::schema::{Binding, Chain, Matcher, Pattern, Schema};
+use super::schema::{Binding, ChainRecord, Matcher, Pattern, Schema};
 use super::step_hash::StepMap;
 use crate::body::{Name, Observation};
 
@@ -519,7 +519,7 @@ fn chain_recency(r: Recency, last_run: u64, now: u64) -> f64 {
 /// members' object parts, computed by the caller, which knows what each member is aimed at.
 pub fn score_chain(
     ctx: &Ctx<'_>,
-    chain: &Chain,
+    chain: ChainRecord,
     members: &[&Schema],
     st: ChainStatics,
     object: Option<ObjectPart>,
@@ -594,6 +594,7 @@ mod tests {
     use std::collections::BTreeSet;
 
     use super::*;
+    use crate::agent::schema::Chain;
     use crate::body::{BodySpec, PropRange, Value};
 
     /// A scoring context with no world perceived and the default weights, for scoring chains.
@@ -843,7 +844,7 @@ mod tests {
         let ctx = no_world(Readings::PAPER, &mem, &m, 3);
         let chain = never_run();
         close(
-            score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,
+            score_chain(&ctx, chain.record(), &[&s1, &s2], st, None).excitation,
             0.25,
         );
         // Run at step 2 and succeeded: 0.25 · e^(−1.1 · 2/3) · 1
@@ -854,7 +855,7 @@ mod tests {
             ..chain.clone()
         };
         close(
-            score_chain(&ctx, &ran, &[&s1, &s2], st, None).excitation,
+            score_chain(&ctx, ran.record(), &[&s1, &s2], st, None).excitation,
             0.25 * (-1.1f64 * 2.0 / 3.0).exp(),
         );
         // Authors: the final postconditions not present now (2 of 2) + links 0 → 2 / 4 = 0.5
@@ -864,7 +865,7 @@ mod tests {
             ..ctx
         };
         close(
-            score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation,
+            score_chain(&ctx, chain.record(), &[&s1, &s2], st, None).excitation,
             0.5,
         );
     }
@@ -906,7 +907,7 @@ mod tests {
             };
             let ctx = no_world(readings, &mem, &m, 1);
             let chain = never_run();
-            score_chain(&ctx, &chain, &[&s1, &s2], st, None).excitation
+            score_chain(&ctx, chain.record(), &[&s1, &s2], st, None).excitation
         };
         // `chain: diff`, never run, len 2: min(4 / 4, 1) = 1 and min(2 / 4, 1) = 0.5.
         close(score(Diff::Both), 1.0);
@@ -984,7 +985,14 @@ mod tests {
                 ..Readings::PAPER
             };
             let ctx = no_world(readings, &mem, &m, 10);
-            score_chain(&ctx, chain, members, ChainStatics::of(members), None).excitation
+            score_chain(
+                &ctx,
+                chain.record(),
+                members,
+                ChainStatics::of(members),
+                None,
+            )
+            .excitation
         };
         let score = |recency: Recency, chain: &Chain| score_of(recency, chain, &[&s1, &s2]);
         // Diff(s1, s2): c is new, a is gone → 2; min(2 / (2 · 2), 1) = 0.5.

@@ -42,7 +42,7 @@ use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
 use path_cache::{Found, PathCache, Paths};
-use schema::{ActionTemplate, Binding, Chain, ChainId, Matcher, Pattern, Schema, SchemaId};
+use schema::{ActionTemplate, Binding, ChainId, ChainRecord, Matcher, Pattern, Schema, SchemaId};
 use step_hash::{StepMap, StepSet};
 
 /// Whether a step ran one schema or a chain.
@@ -635,12 +635,13 @@ impl Agent {
                 .then(|| {
                     let key: Vec<ActionTemplate> =
                         members.iter().map(|m| m.action.clone()).collect();
-                    self.ran_actions.get(&key).map(|&(last, succ, act)| Chain {
-                        last_run: last.max(c.last_run),
-                        successes: succ,
-                        activations: act,
-                        ..c.clone()
-                    })
+                    self.ran_actions
+                        .get(&key)
+                        .map(|&(last, succ, act)| ChainRecord {
+                            last_run: last.max(c.last_run),
+                            successes: succ,
+                            activations: act,
+                        })
                 })
                 .flatten();
             // `recency: part`: a never-run chain last ran when its actions last ran, one
@@ -653,13 +654,13 @@ impl Agent {
                             .entry(m.id)
                             .or_insert_with(|| runs.action_id(&m.action))
                     }));
-                    Chain {
+                    ChainRecord {
                         last_run: last.max(c.last_run),
-                        ..c.clone()
+                        ..c.record()
                     }
                 });
-            let c = pooled.as_ref().or(part.as_ref()).unwrap_or(c);
-            let scores = excitation::score_chain(&ctx, c, &members, statics, object.flatten());
+            let record = pooled.or(part).unwrap_or_else(|| c.record());
+            let scores = excitation::score_chain(&ctx, record, &members, statics, object.flatten());
             let scored = Scored {
                 pick: Pick::Chain {
                     id: cid,
@@ -759,7 +760,8 @@ impl Agent {
                     best_member,
                 )
             });
-            let scores = excitation::score_chain(ctx, c, &members, statics, object.flatten());
+            let scores =
+                excitation::score_chain(ctx, c.record(), &members, statics, object.flatten());
             out.push(Scored {
                 pick: Pick::Chain {
                     id: g.id,

@@ -65,7 +65,7 @@ impl Agent {
             let st = excitation::ChainStatics::of(&members);
             chain_scores.push((
                 p.clone(),
-                excitation::score_chain(&ctx, c, &members, st, None).excitation,
+                excitation::score_chain(&ctx, c.record(), &members, st, None).excitation,
             ));
         }
         // Schemas: object–action pairs, the most specific per call, no no-ops (docs/model.md).

@@ -292,6 +292,32 @@ pub struct Chain {
 impl Chain {
     /// `C_r`: the chain's success rate; 1 before its first run (as for schemas).
     pub fn success_rate(&self) -> f64 {
+        self.record().success_rate()
+    }
+
+    /// What a chain's excitation reads of its history (eq. 7's `T_last`, `C_r`).
+    pub fn record(&self) -> ChainRecord {
+        ChainRecord {
+            activations: self.activations,
+            successes: self.successes,
+            last_run: self.last_run,
+        }
+    }
+}
+
+/// A chain's history as its excitation reads it: a copy, so that a reading which scores a
+/// chain by another history (its action sequence's, `recency: part`) changes three numbers
+/// instead of cloning the chain and its members for every candidate in every step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChainRecord {
+    pub activations: u32,
+    pub successes: u32,
+    pub last_run: u64,
+}
+
+impl ChainRecord {
+    /// `C_r`: the success rate; 1 before the first run (as for schemas).
+    pub fn success_rate(&self) -> f64 {
         if self.activations == 0 {
             1.0
         } else {
