@@ -465,3 +465,37 @@ fn chains_go_on_past_a_bystander_their_members_remember_elsewhere() {
             .all(|m| m["ran"] == true && m["success"] == false)
     );
 }
+
+/// Experiment 2 with a blue ball and a yellow cylinder, seed 11: in play the cylinder was left
+/// at the hole, then the cube was carried there and dropped. The reach learned carrying the
+/// cube asks only for a closed hand, the hole and the cylinder there, and the cylinder feels as
+/// hard as the cube, so under `links: felt` the exploit stage begins by carrying the cylinder
+/// into that reach and the release learned dropping the cube. Under `along` the reach follows
+/// only a state with the red cube in the hand, and the stage begins with the cube.
+#[test]
+fn a_carrying_reach_follows_only_a_grasp_of_what_it_carried() {
+    let world = "scenarios/suite/exp2-two-toys.dps";
+    let first_actions = |links: &str| -> Vec<String> {
+        let set = format!("links={links}");
+        let step = first_exploit_step(&trace(
+            &["run", world, "--seed", "11", "--set", &set],
+            &format!("links-{links}"),
+        ));
+        assert_eq!(step["kind"], "chain", "{step}");
+        step["actions"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|a| a.as_str().map(String::from))
+            .collect()
+    };
+    let felt = first_actions("felt");
+    assert_eq!(
+        felt.first().map(String::as_str),
+        Some("reach 4 3"),
+        "{felt:?}"
+    );
+    assert!(felt.contains(&"release".to_string()), "{felt:?}");
+    let along = first_actions("along");
+    assert_eq!(along[..3], ["reach 1 3", "grasp", "reach 3 1"], "{along:?}");
+}

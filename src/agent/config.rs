@@ -375,6 +375,10 @@ switch! {
         /// touch of the block a carrying reach moved) hold in the state `s` leads to, so a
         /// grasp of the ball does not link to the reach learned carrying the block.
         Felt = "felt",
+        /// As `felt`, and what `t`'s action took along to where the body ended (the cube a
+        /// carrying reach brought to the hole) is where the body is after `s`, so the reach
+        /// learned carrying the cube does not follow a grasp of another toy that feels alike.
+        Along = "along",
     }
 }
 
@@ -585,7 +589,7 @@ impl Readings {
         failure: Failure::Actions,
         ties: Ties::Action,
         conditions: Conditions::Focus,
-        links: Links::Felt,
+        links: Links::Along,
         chain_budget: 2_000,
         chain_members: ChainMembers::Generalised,
         generalised_stats: GeneralisedStats::Bound,

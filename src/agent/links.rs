@@ -10,7 +10,7 @@
 use std::collections::BTreeSet;
 
 use super::schema::{Binding, Matcher, Pattern, Schema, Term};
-use crate::body::Observation;
+use crate::body::{Observation, Value};
 
 /// Whether `s` brings about some property value that `t`'s preconditions require: a value among
 /// `s`'s effects (for a bootstrap schema, its predictions) that a pattern of `pre(t)` asks for.
@@ -53,6 +53,87 @@ pub(crate) fn felt(
         .cloned()
         .collect();
     carried.is_empty() || m.satisfied(&carried, after, &Binding::default())
+}
+
+/// `links: along`: what `t`'s action took along to where the body ended is, in `after`, where
+/// the body is then, like it in every property but its place. What it took along is a percept
+/// of `post(t)` at the body's place there, of a sensor one of `t`'s effects moved (a change of
+/// place only), that `pre(t)` did not have: the red cube a carrying reach brought to the hole.
+/// So the reach learned carrying the cube does not follow a grasp of another toy that feels
+/// the same (`felt` compares only percepts without a place). A schema whose body or whose
+/// `after` has no place asks nothing.
+pub(crate) fn carried_along(
+    m: &Matcher,
+    location: &BTreeSet<String>,
+    t: &Schema,
+    after: &[Observation],
+) -> bool {
+    let at = |props: &dyn Fn(&str) -> Option<Value>| -> Option<Vec<(String, Value)>> {
+        let mut place = Vec::new();
+        for k in location {
+            place.push((k.clone(), props(k)?));
+        }
+        Some(place)
+    };
+    let val = |p: &Pattern, k: &str| match p.props.get(k) {
+        Some(Term::Val(v)) => Some(v.clone()),
+        _ => None,
+    };
+    // Where t's body ended, and where it is in `after`.
+    let Some(ended) = t
+        .post
+        .iter()
+        .filter(|p| p.body)
+        .find_map(|p| at(&|k| val(p, k)))
+    else {
+        return true;
+    };
+    let Some(now) = after
+        .iter()
+        .filter(|o| o.body)
+        .find_map(|o| at(&|k| o.props.get(k).cloned()))
+    else {
+        return true;
+    };
+    let here = |p: &Pattern, place: &[(String, Value)]| {
+        place.iter().all(|(k, v)| matches!(p.props.get(k.as_str()), Some(Term::Val(w)) if m.same(&p.sensor, k, w, v)))
+    };
+    let alike = |p: &Pattern, q: &Pattern| {
+        p.sensor == q.sensor
+            && p.body == q.body
+            && p.props.len() == q.props.len()
+            && p.props.iter().all(|(k, a)| match (a, q.props.get(k)) {
+                (Term::Val(a), Some(Term::Val(b))) => m.same(&p.sensor, k, a, b),
+                (a, Some(b)) => a == b,
+                _ => false,
+            })
+    };
+    // Something of that sensor moved there (an effect that is a change of place only).
+    let moved = |sensor: &str| {
+        t.effects.iter().any(|e| {
+            !e.body
+                && e.sensor == sensor
+                && !e.props.is_empty()
+                && e.props.keys().all(|k| location.contains(k.as_str()))
+                && here(e, &ended)
+        })
+    };
+    t.post
+        .iter()
+        .filter(|p| {
+            !p.body && here(p, &ended) && moved(&p.sensor) && !t.pre.iter().any(|q| alike(p, q))
+        })
+        .all(|c| {
+            after.iter().any(|o| {
+                !o.body
+                    && o.sensor == c.sensor
+                    && now.iter().all(|(k, v)| o.props.get(k.as_str()).is_some_and(|w| m.same(&o.sensor, k, w, v)))
+                    && c.props.iter().all(|(k, want)| {
+                        location.contains(k.as_str())
+                            || matches!(want, Term::Val(w) if o.props.get(k.as_str()).is_some_and(|v| m.same(&o.sensor, k, v, w)))
+                    })
+            })
+        })
 }
 
 #[cfg(test)]
@@ -188,5 +269,105 @@ mod tests {
             vec![Pattern::of(&touch("hard", true))],
         );
         assert!(felt(&m, &location, &grasp, &state(touch("soft", false))));
+    }
+
+    fn seen(colour: &str, x: i64, y: i64) -> Pattern {
+        let mut p = obs("visual", false, &[("x", x), ("y", y)]);
+        p.props
+            .insert("colour".into(), Term::Val(Value::Sym(colour.into())));
+        p
+    }
+
+    #[test]
+    fn a_carrying_reach_follows_only_a_grasp_of_what_it_carried() {
+        let m = Matcher::default();
+        let location: BTreeSet<String> = ["x", "y"].iter().map(|s| s.to_string()).collect();
+        let hole = seen("green", 3, 1);
+        // reach 3 1 learned carrying the red cube from (1, 3): its preconditions are the
+        // hole and a closed hand; the cube came along (an effect that is a change of place).
+        let carry = schema(
+            "reach",
+            vec![hole.clone(), obs("hand", true, &[("grip", 1)])],
+            vec![
+                hole.clone(),
+                seen("red", 3, 1),
+                obs("hand", true, &[("x", 3), ("y", 1), ("grip", 1)]),
+            ],
+            vec![
+                obs("visual", false, &[("x", 3), ("y", 1)]),
+                obs("hand", true, &[("x", 3), ("y", 1)]),
+            ],
+        );
+        let state = |toy: &str, at: (i64, i64), hand: (i64, i64)| -> Vec<Observation> {
+            [
+                hole.clone(),
+                seen(toy, at.0, at.1),
+                obs("hand", true, &[("x", hand.0), ("y", hand.1), ("grip", 1)]),
+            ]
+            .iter()
+            .map(|p| p.instantiate(&Binding::default()).unwrap())
+            .collect()
+        };
+        // After grasping the red cube at (1, 3): it is where the hand is.
+        assert!(carried_along(
+            &m,
+            &location,
+            &carry,
+            &state("red", (1, 3), (1, 3))
+        ));
+        // After grasping a yellow cylinder at (4, 3), the red cube being elsewhere: no.
+        assert!(!carried_along(
+            &m,
+            &location,
+            &carry,
+            &state("yellow", (4, 3), (4, 3))
+        ));
+        // A red thing somewhere, but not in the hand: no.
+        assert!(!carried_along(
+            &m,
+            &location,
+            &carry,
+            &state("red", (1, 3), (4, 3))
+        ));
+        // A schema that moved nothing along (the hole was there before) asks nothing.
+        let reach_hole = schema(
+            "reach",
+            vec![hole.clone(), obs("hand", true, &[("grip", 0)])],
+            vec![
+                hole.clone(),
+                obs("hand", true, &[("x", 3), ("y", 1), ("grip", 0)]),
+            ],
+            vec![obs("hand", true, &[("x", 3), ("y", 1)])],
+        );
+        assert!(carried_along(
+            &m,
+            &location,
+            &reach_hole,
+            &state("yellow", (4, 3), (4, 3))
+        ));
+        // A press that turned a switch on where the hand is changed a property, not a place:
+        // nothing was carried, so nothing is asked.
+        let mut on = seen("yellow", 1, 2);
+        on.props
+            .insert("active".into(), Term::Val(Value::Bool(true)));
+        let mut off = on.clone();
+        off.props
+            .insert("active".into(), Term::Val(Value::Bool(false)));
+        let press = schema(
+            "press",
+            vec![off, obs("hand", true, &[("x", 1), ("y", 2)])],
+            vec![on.clone(), obs("hand", true, &[("x", 1), ("y", 2)])],
+            vec![{
+                let mut e = on.clone();
+                e.props.retain(|k, _| k == "active");
+                e
+            }],
+        );
+        assert!(carried_along(
+            &m,
+            &location,
+            &press,
+            &state("red", (4, 3), (4, 3))
+        ));
     }
 }

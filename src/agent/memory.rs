@@ -925,10 +925,17 @@ impl Memory {
         match self.readings.links {
             Links::Entail => true,
             Links::Enable => super::links::enables(&self.matcher, s, t),
-            Links::Felt => {
+            Links::Felt | Links::Along => {
                 super::links::enables(&self.matcher, s, t)
                     && after.is_none_or(|after| {
                         super::links::felt(&self.matcher, &self.location_props, t, after)
+                            && (self.readings.links != Links::Along
+                                || super::links::carried_along(
+                                    &self.matcher,
+                                    &self.location_props,
+                                    t,
+                                    after,
+                                ))
                     })
             }
             Links::Experienced => self.successions.contains(&(s.id, t.id)),

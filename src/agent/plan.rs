@@ -595,15 +595,20 @@ impl Agent {
         Some(sorted(state))
     }
 
-    /// `links: felt` in a plan: a learned schema is expected to do what it did only where what
-    /// it was learned feeling is felt (the block in the hand of the carrying reach), as a chain
-    /// link asks (`links.rs`). Other readings, bootstrap and generalised schemas (which keep no
+    /// `links: felt` (and `along`) in a plan: a learned schema is expected to do what it did
+    /// only where what it was learned feeling is felt (the block in the hand of the carrying
+    /// reach), and under `along` where what it took along is where the body is, as a chain link
+    /// asks (`links.rs`). Other readings, bootstrap and generalised schemas (which keep no
     /// effects to tell what their action changed): always.
     fn feels_as_learned(&self, s: &Schema, state: &[Observation]) -> bool {
+        let links = self.config.readings.links;
+        let location = &self.memory.location_props;
         s.pre.is_empty()
             || s.generalised
-            || self.config.readings.links != Links::Felt
-            || super::links::felt(&self.matcher, &self.memory.location_props, s, state)
+            || !matches!(links, Links::Felt | Links::Along)
+            || (super::links::felt(&self.matcher, location, s, state)
+                && (links != Links::Along
+                    || super::links::carried_along(&self.matcher, location, s, state)))
     }
 
     /// What the agent expects to perceive after a schema (module docs): a learned schema's
