@@ -203,26 +203,55 @@ impl<'a> Present<'a> {
 /// are the whole world after it, so its success check is mostly this (issue 9). `false` says
 /// nothing: the caller then asks [`Matcher::satisfied`].
 fn holds_exactly(pats: &[Pattern], ws: &[Observation]) -> bool {
-    if pats.len() > ws.len() {
-        return false;
-    }
-    let mut left: StepMap<&Observation, usize> = StepMap::default();
-    left.reserve(ws.len());
-    for o in ws {
-        *left.entry(o).or_default() += 1;
-    }
-    pats.iter().all(|p| {
-        let Some(o) = p.instantiate(&Binding::default()) else {
-            return false;
-        };
-        match left.get_mut(&o) {
-            Some(n) if *n > 0 => {
-                *n -= 1;
-                true
-            }
-            _ => false,
+    Exact::of(ws).holds(pats)
+}
+
+/// The observations of one state counted by value, for [`holds_exactly`]'s question asked of
+/// many schemas against one state: counted once, not once per schema (the 400 reaches a step
+/// scores in a world of 1,000 objects counted the whole state 400 times, issue 9).
+struct Exact<'a> {
+    counts: StepMap<&'a Observation, usize>,
+    len: usize,
+}
+
+impl<'a> Exact<'a> {
+    fn of(ws: &'a [Observation]) -> Exact<'a> {
+        let mut counts: StepMap<&Observation, usize> = StepMap::default();
+        counts.reserve(ws.len());
+        for o in ws {
+            *counts.entry(o).or_default() += 1;
         }
-    })
+        Exact {
+            counts,
+            len: ws.len(),
+        }
+    }
+
+    /// Whether every pattern is concrete and equals a distinct observation of the state. The
+    /// first pattern without an equal ends the check (in a noisy world, almost always the
+    /// first pattern).
+    fn holds(&self, pats: &[Pattern]) -> bool {
+        if pats.len() > self.len {
+            return false;
+        }
+        let mut found: Vec<Observation> = Vec::with_capacity(pats.len());
+        for p in pats {
+            let Some(o) = p.instantiate(&Binding::default()) else {
+                return false;
+            };
+            if !self.counts.contains_key(&o) {
+                return false;
+            }
+            found.push(o);
+        }
+        // Each pattern needs an observation of its own.
+        let mut used: StepMap<&Observation, usize> = StepMap::default();
+        found.iter().all(|o| {
+            let n = used.entry(o).or_default();
+            *n += 1;
+            self.counts.get(o).is_some_and(|have| *n <= *have)
+        })
+    }
 }
 
 /// See `Agent::fixed_calls`: the calls by schema id, and how many schemas have been looked at.
@@ -553,6 +582,7 @@ impl Agent {
             let e = specificity.entry(*call).or_insert(n);
             *e = (*e).max(n);
         }
+        let exact = Exact::of(ws);
         for ((id, binding, call), aim) in applicable.iter().zip(aimed.iter()) {
             if left_out(aim) {
                 continue;
@@ -565,7 +595,7 @@ impl Agent {
             // A schema whose every prediction already holds predicts no change: nothing to do.
             if !s.post.is_empty()
                 && !present.rules_out(&s.post)
-                && (holds_exactly(&s.post, ws) || self.matcher.satisfied(&s.post, ws, binding))
+                && (exact.holds(&s.post) || self.matcher.satisfied(&s.post, ws, binding))
             {
                 continue;
             }
