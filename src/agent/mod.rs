@@ -2112,3 +2112,49 @@ mod order_tests {
         );
     }
 }
+
+#[cfg(test)]
+mod exact_tests {
+    use super::*;
+    use crate::body::Value;
+
+    fn blob(x: i64) -> Observation {
+        Observation {
+            sensor: "visual".into(),
+            body: false,
+            props: [("x".into(), Value::Int(x))].into_iter().collect(),
+        }
+    }
+
+    /// `Exact` answers as the per-call count did: each pattern needs an equal observation of
+    /// its own, and a pattern that is not concrete or has no equal says no.
+    #[test]
+    fn exact_needs_an_observation_for_every_pattern() {
+        let ws = vec![blob(1), blob(2), blob(2)];
+        let exact = Exact::of(&ws);
+        let pats =
+            |xs: &[i64]| -> Vec<Pattern> { xs.iter().map(|x| Pattern::of(&blob(*x))).collect() };
+        assert!(exact.holds(&pats(&[1, 2])));
+        assert!(exact.holds(&pats(&[2, 2, 1])));
+        assert!(
+            !exact.holds(&pats(&[1, 1])),
+            "one observation cannot stand for two patterns"
+        );
+        assert!(!exact.holds(&pats(&[2, 3])));
+        assert!(!exact.holds(&pats(&[1, 2, 2, 2])));
+        assert!(exact.holds(&[]));
+        let mut var = Pattern::of(&blob(1));
+        var.props.insert(
+            "x".into(),
+            schema::Term::Var {
+                var: "x".into(),
+                offset: 0,
+            },
+        );
+        assert!(!exact.holds(&[var]), "a variable is not concrete");
+        assert_eq!(
+            holds_exactly(&pats(&[2, 1]), &ws),
+            exact.holds(&pats(&[2, 1]))
+        );
+    }
+}
