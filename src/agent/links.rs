@@ -98,14 +98,14 @@ pub(crate) fn carried_along(
     let here = |p: &Pattern, place: &[(String, Value)]| {
         place.iter().all(|(k, v)| matches!(p.props.get(k.as_str()), Some(Term::Val(w)) if m.same(&p.sensor, k, w, v)))
     };
-    let alike = |p: &Pattern, q: &Pattern| {
-        p.sensor == q.sensor
-            && p.body == q.body
-            && p.props.len() == q.props.len()
-            && p.props.iter().all(|(k, a)| match (a, q.props.get(k)) {
-                (Term::Val(a), Some(Term::Val(b))) => m.same(&p.sensor, k, a, b),
-                (a, Some(b)) => a == b,
-                _ => false,
+    // Had before (≅, as a re-perception within the noise is no change).
+    let had = |p: &Pattern| {
+        t.pre.contains(p)
+            || p.instantiate(&Binding::default()).is_some_and(|o| {
+                t.pre.iter().any(|q| {
+                    q.instantiate(&Binding::default())
+                        .is_some_and(|was| m.alike(&o, &was))
+                })
             })
     };
     // Something of that sensor moved there (an effect that is a change of place only).
@@ -121,7 +121,7 @@ pub(crate) fn carried_along(
     t.post
         .iter()
         .filter(|p| {
-            !p.body && here(p, &ended) && moved(&p.sensor) && !t.pre.iter().any(|q| alike(p, q))
+            !p.body && here(p, &ended) && moved(&p.sensor) && !had(p)
         })
         .all(|c| {
             after.iter().any(|o| {
@@ -305,7 +305,7 @@ mod tests {
                 obs("hand", true, &[("x", hand.0), ("y", hand.1), ("grip", 1)]),
             ]
             .iter()
-            .map(|p| p.instantiate(&Binding::default()).unwrap())
+            .filter_map(|p| p.instantiate(&Binding::default()))
             .collect()
         };
         // After grasping the red cube at (1, 3): it is where the hand is.
