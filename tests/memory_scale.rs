@@ -82,3 +82,69 @@ fn links_through_the_indexes_are_the_pairwise_links() {
     assert!(!want.is_empty());
     assert_eq!(got, want);
 }
+
+#[test]
+fn enabling_links_through_the_indexes_are_the_pairwise_ones() {
+    // `links: enable` (asked before any state is built, issue 9): the pairwise `entail` links
+    // of which `s` brings about a constant value that `t`'s preconditions require: of its
+    // effects, or of its predictions when it has neither effects nor preconditions.
+    use dps::agent::schema::{Binding, Matcher, Schema, Term};
+    use dps::body::{Body, Observation};
+    let base = memories::exp2_memory();
+    let mem = memories::exp2_repeated_memory(&base, 400);
+    let s = memories::scenario("experiment-2-sim");
+    let world = dps::world::World::new(&s, 1);
+    let spec = world.spec().clone();
+    let m = Matcher::new(&spec, s.agent.tolerance);
+    let schemas = mem.schemas().to_vec();
+    let enables = |a: &Schema, b: &Schema| {
+        let effects = if a.effects.is_empty() && a.pre.is_empty() {
+            &a.post
+        } else {
+            &a.effects
+        };
+        b.pre.iter().any(|q| {
+            q.props.iter().any(|(k, want)| {
+                matches!(want, Term::Val(_))
+                    && effects.iter().any(|p| {
+                        p.sensor == q.sensor && p.body == q.body && p.props.get(k) == Some(want)
+                    })
+            })
+        })
+    };
+    let mut want = Vec::new();
+    for a in schemas.iter().filter(|a| !a.generalised) {
+        let obs: Vec<Observation> = a
+            .post
+            .iter()
+            .filter_map(|p| p.instantiate(&Binding::default()))
+            .collect();
+        for b in schemas
+            .iter()
+            .filter(|b| !b.generalised && !b.pre.is_empty())
+        {
+            if a.id != b.id
+                && !obs.is_empty()
+                && m.satisfied(&b.pre, &obs, &Binding::default())
+                && !m.satisfied(&b.post, &obs, &Binding::default())
+                && enables(a, b)
+            {
+                want.push((a.id.to_string(), b.id.to_string()));
+            }
+        }
+    }
+    let mut config = s.agent.clone();
+    config.set_excitation(dps::agent::config::ExcitationModel::Paper);
+    config.readings.set("links", "enable").expect("a reading");
+    let agent = dps::agent::Agent::with_memory(config, spec, mem);
+    let mut got: Vec<(String, String)> = agent
+        .graph()
+        .edges
+        .into_iter()
+        .map(|e| (e.from, e.to))
+        .collect();
+    got.sort();
+    want.sort();
+    assert!(!want.is_empty());
+    assert_eq!(got, want);
+}

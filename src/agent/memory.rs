@@ -822,21 +822,40 @@ impl Memory {
         // In-edges: schemas whose postconditions entail this one's preconditions.
         let mut ins = Vec::new();
         if incoming && !s.pre.is_empty() {
-            let feats: Vec<Feature> = s
+            let mut feats: Vec<Feature> = s
                 .pre
                 .iter()
                 .flat_map(|p| features(p, &self.matcher))
                 .collect();
-            let rarest = feats
+            feats.sort_unstable();
+            feats.dedup();
+            // A schema whose postconditions entail these preconditions has every one of their
+            // features in its postconditions: the sources are in every feature's list, not
+            // only in the rarest (issue 9: with 10^5 schemas sharing the hole's features,
+            // instantiating each source of the rarest list was most of a step that learned).
+            // The lists are in id order (schemas are filed in id order), so each is searched.
+            let mut lists: Vec<&[u32]> = feats
                 .iter()
                 .map(|f| self.index.post.get(f).map_or(&[][..], |v| v.as_slice()))
-                .min_by_key(|v| v.len())
-                .unwrap_or(&[]);
-            for &src in rarest {
+                .collect();
+            lists.sort_by_key(|v| v.len());
+            let mut sources: Vec<u32> = lists.first().map_or_else(Vec::new, |v| v.to_vec());
+            for list in lists.iter().skip(1) {
+                if sources.is_empty() {
+                    break;
+                }
+                sources.retain(|src| list.binary_search(src).is_ok());
+            }
+            for src in sources {
                 if src == id.0 {
                     continue;
                 }
                 let ss = &self.schemas[src as usize];
+                // What the schemas alone decide first: most sources that entail the
+                // preconditions do not enable them, and need not be instantiated.
+                if !self.may_link(ss, s) {
+                    continue;
+                }
                 let obs: Vec<Observation> = ss
                     .post
                     .iter()
@@ -885,7 +904,10 @@ impl Memory {
                     continue;
                 }
                 // A link needs the next schema to change something from here.
-                if self.leads_to(&post_obs, ts) && self.linkable(s, ts, Some(&post_obs)) {
+                if self.may_link(s, ts)
+                    && self.leads_to(&post_obs, ts)
+                    && self.linkable(s, ts, Some(&post_obs))
+                {
                     outs.push((t, ChainStatics::of(&[s, ts])));
                 }
             }
@@ -915,6 +937,18 @@ impl Memory {
     fn leads_to(&self, post: &[Observation], t: &Schema) -> bool {
         let none = Binding::default();
         self.matcher.satisfied(&t.pre, post, &none) && !self.matcher.satisfied(&t.post, post, &none)
+    }
+
+    /// The part of [`Memory::linkable`] the two schemas decide alone (no state): checked
+    /// before a state is built or matched, since it rules out most pairs (issue 9).
+    fn may_link(&self, s: &Schema, t: &Schema) -> bool {
+        match self.readings.links {
+            Links::Entail => true,
+            Links::Enable | Links::Felt | Links::Along => {
+                super::links::enables(&self.matcher, s, t)
+            }
+            Links::Experienced => self.successions.contains(&(s.id, t.id)),
+        }
     }
 
     /// The `links` reading's extra condition on an edge `s → t` (entailment is checked by the
