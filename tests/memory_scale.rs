@@ -5,6 +5,7 @@
 mod memories;
 
 use dps::agent::Memory;
+use dps::agent::schema::{Schema, Term};
 
 #[test]
 fn a_repeated_memory_saves_and_loads_back() {
@@ -34,10 +35,17 @@ fn a_repeated_memory_saves_and_loads_back() {
     assert_eq!(again.schemas(), big.schemas());
 }
 
-#[test]
-fn links_through_the_indexes_are_the_pairwise_links() {
-    // Every pair of concrete schemas checked by the definition (s's predictions entail t's
-    // preconditions, and t would still change something) gives the graph loading builds.
+/// A graph edge: the ids of the schemas it leads from and to.
+type Link = (String, String);
+
+/// Experiment 2's schemas repeated 400 times: the links the agent's indexes build under
+/// `links: LINKS` (`paper` preset otherwise), and the pairwise definition: every pair of
+/// concrete schemas where `s`'s predictions entail `t`'s preconditions, `t` would still change
+/// something, and `also(s, t)`.
+fn indexed_and_pairwise(
+    links: &str,
+    also: impl Fn(&Schema, &Schema) -> bool,
+) -> (Vec<Link>, Vec<Link>) {
     use dps::agent::schema::{Binding, Matcher};
     use dps::body::{Body, Observation};
     let base = memories::exp2_memory();
@@ -62,16 +70,17 @@ fn links_through_the_indexes_are_the_pairwise_links() {
                 && !obs.is_empty()
                 && m.satisfied(&b.pre, &obs, &Binding::default())
                 && !m.satisfied(&b.post, &obs, &Binding::default())
+                && also(a, b)
             {
                 want.push((a.id.to_string(), b.id.to_string()));
             }
         }
     }
-    // The definition above is `links: entail` (the `paper` preset); `enable` keeps a subset.
     let mut config = s.agent.clone();
     config.set_excitation(dps::agent::config::ExcitationModel::Paper);
+    config.readings.set("links", links).expect("a reading");
     let agent = dps::agent::Agent::with_memory(config, spec, mem);
-    let mut got: Vec<(String, String)> = agent
+    let mut got: Vec<Link> = agent
         .graph()
         .edges
         .into_iter()
@@ -79,24 +88,22 @@ fn links_through_the_indexes_are_the_pairwise_links() {
         .collect();
     got.sort();
     want.sort();
+    (got, want)
+}
+
+#[test]
+fn links_through_the_indexes_are_the_pairwise_links() {
+    // The definition is `links: entail` (the `paper` preset).
+    let (got, want) = indexed_and_pairwise("entail", |_, _| true);
     assert!(!want.is_empty());
     assert_eq!(got, want);
 }
 
 #[test]
 fn enabling_links_through_the_indexes_are_the_pairwise_ones() {
-    // `links: enable` (asked before any state is built, issue 9): the pairwise `entail` links
-    // of which `s` brings about a constant value that `t`'s preconditions require: of its
-    // effects, or of its predictions when it has neither effects nor preconditions.
-    use dps::agent::schema::{Binding, Matcher, Schema, Term};
-    use dps::body::{Body, Observation};
-    let base = memories::exp2_memory();
-    let mem = memories::exp2_repeated_memory(&base, 400);
-    let s = memories::scenario("experiment-2-sim");
-    let world = dps::world::World::new(&s, 1);
-    let spec = world.spec().clone();
-    let m = Matcher::new(&spec, s.agent.tolerance);
-    let schemas = mem.schemas().to_vec();
+    // `links: enable` (asked before any state is built, issue 9): the `entail` links of which
+    // `s` brings about a constant value that `t`'s preconditions require: of its effects, or
+    // of its predictions when it has neither effects nor preconditions.
     let enables = |a: &Schema, b: &Schema| {
         let effects = if a.effects.is_empty() && a.pre.is_empty() {
             &a.post
@@ -112,39 +119,9 @@ fn enabling_links_through_the_indexes_are_the_pairwise_ones() {
             })
         })
     };
-    let mut want = Vec::new();
-    for a in schemas.iter().filter(|a| !a.generalised) {
-        let obs: Vec<Observation> = a
-            .post
-            .iter()
-            .filter_map(|p| p.instantiate(&Binding::default()))
-            .collect();
-        for b in schemas
-            .iter()
-            .filter(|b| !b.generalised && !b.pre.is_empty())
-        {
-            if a.id != b.id
-                && !obs.is_empty()
-                && m.satisfied(&b.pre, &obs, &Binding::default())
-                && !m.satisfied(&b.post, &obs, &Binding::default())
-                && enables(a, b)
-            {
-                want.push((a.id.to_string(), b.id.to_string()));
-            }
-        }
-    }
-    let mut config = s.agent.clone();
-    config.set_excitation(dps::agent::config::ExcitationModel::Paper);
-    config.readings.set("links", "enable").expect("a reading");
-    let agent = dps::agent::Agent::with_memory(config, spec, mem);
-    let mut got: Vec<(String, String)> = agent
-        .graph()
-        .edges
-        .into_iter()
-        .map(|e| (e.from, e.to))
-        .collect();
-    got.sort();
-    want.sort();
-    assert!(!want.is_empty());
+    let (got, want) = indexed_and_pairwise("enable", enables);
+    let (all, _) = indexed_and_pairwise("entail", |_, _| true);
+    // A strict subset: the condition rules some links out, and keeps some.
+    assert!(!want.is_empty() && want.len() < all.len());
     assert_eq!(got, want);
 }
