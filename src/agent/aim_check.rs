@@ -95,6 +95,63 @@ proptest! {
     }
 }
 
+/// A noisy world's objects: numbers near a few places (some exactly at the tolerance's edge
+/// of them), of a ranged sensor and of one without ranges, and a few that are no finite number.
+fn a_noisy_obs() -> impl Strategy<Value = Observation> {
+    let number = prop_oneof![
+        (0..4i64, -12..=12i64).prop_map(|(c, d)| Value::Float(c as f64 * 10.0 + d as f64 * 0.25)),
+        (0..4i64).prop_map(Value::Int),
+        Just(Value::Float(f64::NAN)),
+        Just(Value::Float(f64::INFINITY)),
+        Just(Value::Sym("left".into())),
+    ];
+    (0..2usize, number.clone(), number)
+        .prop_map(|(s, x, y)| obs(["colour", "sound"][s], false, &[("x", x), ("y", y)]))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn tolerant_aiming_by_lookup_is_the_scan(
+        ws in proptest::collection::vec(a_noisy_obs(), 0..40),
+        calls in proptest::collection::vec(
+            (0..4i64, -12..=12i64, 0..4i64).prop_map(|(c, d, y)| ActionCall::new(
+                "reach",
+                vec![Value::Float(c as f64 * 10.0 + d as f64 * 0.25), Value::Int(y)],
+            )),
+            1..12,
+        ),
+    ) {
+        // Tolerance 0.05 of a range 0..40 for the colour sensor: a reach of 2, exactly eight
+        // steps of 0.25 away from a place.
+        let mut spec = spec();
+        for prop in ["x", "y"] {
+            spec.ranges.push(crate::body::PropRange {
+                sensor: "colour".into(),
+                prop: prop.into(),
+                min: 0.0,
+                max: 40.0,
+            });
+        }
+        let config = AgentConfig { tolerance: 0.05, ..AgentConfig::default() };
+        let agent = Agent::new(config, spec);
+        let scene = agent.scene(&ws);
+        for call in &calls {
+            let (got, _) = agent.targets_general(call, &scene);
+            let want: Vec<&Observation> = ws
+                .iter()
+                .filter(|o| {
+                    ["x", "y"].iter().zip(&call.args).all(|(k, v)| {
+                        o.props.get(*k).is_some_and(|ov| agent.matcher.same(&o.sensor, k, ov, v))
+                    })
+                })
+                .collect();
+            prop_assert_eq!(got, want, "{}", call);
+        }
+    }
+}
+
 #[test]
 fn a_reach_is_aimed_at_the_objects_of_its_cell_only() {
     let ws = vec![

@@ -898,6 +898,7 @@ impl Memory {
             .collect();
         let mut outs = Vec::new();
         if !post_obs.is_empty() {
+            let state = self.matcher.state(&post_obs);
             for t in self.candidates_for(&post_obs, false) {
                 let ts = &self.schemas[t as usize];
                 if ts.generalised || ts.pre.is_empty() || t == id.0 {
@@ -905,7 +906,7 @@ impl Memory {
                 }
                 // A link needs the next schema to change something from here.
                 if self.may_link(s, ts)
-                    && self.leads_to(&post_obs, ts)
+                    && self.leads_to_state(&state, ts)
                     && self.linkable(s, ts, Some(&post_obs))
                 {
                     outs.push((t, ChainStatics::of(&[s, ts])));
@@ -935,8 +936,13 @@ impl Memory {
     /// Section 2.2's link condition on the state after a schema: `t`'s preconditions hold there
     /// and `t` would still change something.
     fn leads_to(&self, post: &[Observation], t: &Schema) -> bool {
+        self.leads_to_state(&self.matcher.state(post), t)
+    }
+
+    /// [`Memory::leads_to`] on a state indexed once for many schemas.
+    fn leads_to_state(&self, post: &super::schema::State, t: &Schema) -> bool {
         let none = Binding::default();
-        self.matcher.satisfied(&t.pre, post, &none) && !self.matcher.satisfied(&t.post, post, &none)
+        post.satisfies(&t.pre, &none) && !post.satisfies(&t.post, &none)
     }
 
     /// The part of [`Memory::linkable`] the two schemas decide alone (no state): checked

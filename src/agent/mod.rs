@@ -42,7 +42,9 @@ use excitation::{ChainStatics, Ctx, Scores};
 pub use graph::SchemaGraph;
 pub use memory::Memory;
 use path_cache::{Found, PathCache, Paths};
-use schema::{ActionTemplate, Binding, ChainId, ChainRecord, Matcher, Pattern, Schema, SchemaId};
+use schema::{
+    ActionTemplate, Binding, ChainId, ChainRecord, Matcher, Pattern, Schema, SchemaId, State,
+};
 use step_hash::{StepMap, StepSet};
 
 /// Whether a step ran one schema or a chain.
@@ -161,6 +163,12 @@ struct Scored {
 
 /// Objects by the values of some properties: values → positions in the scene, ascending.
 type Places = StepMap<Vec<Value>, Vec<usize>>;
+
+/// With a numeric tolerance, the objects with a value of one property, per sensor: the
+/// tolerance's reach for it there ([`Matcher::reach`]; `None`: no fixed reach), the finite
+/// numbers in order of value with their positions in the scene, and the positions of the
+/// other values (always candidates).
+type Numbered<'a> = Vec<(&'a str, Option<f64>, Vec<(f64, usize)>, Vec<usize>)>;
 
 /// The property values a world state shows, per sensor: a concrete pattern value no
 /// observation has rules a condition out without matching it (issue 9: a learned schema's
@@ -291,6 +299,10 @@ struct Scene<'a> {
     /// Keyed by the property names, in order; a step asks for one or two sets of names, so
     /// a list is searched without building a key.
     by_place: RefCell<Vec<(Vec<String>, Places)>>,
+    /// With a numeric tolerance, per property name (built on first use in the step): aiming
+    /// looks up the objects within reach of a number instead of comparing every object
+    /// (issue 9: a noisy world's 400 reaches a step, each against 1,000 blobs).
+    by_number: RefCell<Vec<(String, Numbered<'a>)>>,
     /// Per action of the body, which arguments aim it (see [`AimPlan`]), worked out once per
     /// step instead of once per call: bootstrap reaches, one per cell, are thousands of calls
     /// (issue 9).
@@ -583,6 +595,8 @@ impl Agent {
             *e = (*e).max(n);
         }
         let exact = Exact::of(ws);
+        // The state, indexed once for the step's many "already holds" checks.
+        let state = self.matcher.state(ws);
         for ((id, binding, call), aim) in applicable.iter().zip(aimed.iter()) {
             if left_out(aim) {
                 continue;
@@ -595,7 +609,7 @@ impl Agent {
             // A schema whose every prediction already holds predicts no change: nothing to do.
             if !s.post.is_empty()
                 && !present.rules_out(&s.post)
-                && (exact.holds(&s.post) || self.matcher.satisfied(&s.post, ws, binding))
+                && (exact.holds(&s.post) || state.satisfies(&s.post, binding))
             {
                 continue;
             }
@@ -637,12 +651,7 @@ impl Agent {
             // A chain whose target state already holds has nothing to achieve.
             let done = *holds.entry(last).or_insert_with(|| {
                 let post = &self.memory.schema(last).post;
-                !present.rules_out(post)
-                    && self.matcher.satisfied(
-                        &self.memory.schema(last).post,
-                        ws,
-                        &Binding::default(),
-                    )
+                !present.rules_out(post) && state.satisfies(post, &Binding::default())
             });
             if done {
                 continue;
@@ -1001,6 +1010,7 @@ impl Agent {
             observed,
             body_at,
             by_place: RefCell::default(),
+            by_number: RefCell::default(),
             plans,
             at_body: std::cell::OnceCell::new(),
         }
@@ -1106,19 +1116,78 @@ impl Agent {
             let vals: Vec<Value> = want.values().map(|v| (*v).clone()).collect();
             return (Agent::objects_at(scene, &keys, &vals), located);
         }
-        let t: Vec<&Observation> = scene
-            .objects
-            .iter()
-            .copied()
-            .filter(|o| {
-                want.iter().all(|(k, v)| {
-                    o.props
-                        .get(*k)
-                        .is_some_and(|ov| self.matcher.same(&o.sensor, k, ov, v))
-                })
+        let keeps = |o: &Observation| {
+            want.iter().all(|(k, v)| {
+                o.props
+                    .get(*k)
+                    .is_some_and(|ov| self.matcher.same(&o.sensor, k, ov, v))
             })
-            .collect();
+        };
+        // The objects a number of the first wanted property admits, looked up; the filter
+        // then decides, so these are exactly the objects it keeps of all, in scene order.
+        let t: Vec<&Observation> = match self.within_reach(scene, &want) {
+            Some(cands) => cands
+                .into_iter()
+                .map(|i| scene.objects[i])
+                .filter(|o| keeps(o))
+                .collect(),
+            None => scene.objects.iter().copied().filter(|o| keeps(o)).collect(),
+        };
         (t, located)
+    }
+
+    /// With a numeric tolerance: the positions (ascending) of the scene's objects whose value
+    /// of the first wanted property may be the same as the wanted number (a superset of those
+    /// [`Matcher::same`] accepts); `None` when that value is not a finite number.
+    fn within_reach(&self, scene: &Scene<'_>, want: &BTreeMap<&str, &Value>) -> Option<Vec<usize>> {
+        let (&key, value) = want.iter().next()?;
+        let v = value.as_f64().filter(|v| v.is_finite())?;
+        let mut by_number = scene.by_number.borrow_mut();
+        let at = match by_number.iter().position(|(k, _)| k == key) {
+            Some(at) => at,
+            None => {
+                let mut numbered: Numbered<'_> = Vec::new();
+                for (i, o) in scene.objects.iter().enumerate() {
+                    let Some(ov) = o.props.get(key) else {
+                        continue;
+                    };
+                    let at = match numbered.iter().position(|(s, ..)| *s == o.sensor.as_str()) {
+                        Some(at) => at,
+                        None => {
+                            let reach = self.matcher.reach(&o.sensor, key);
+                            numbered.push((o.sensor.as_str(), reach, Vec::new(), Vec::new()));
+                            numbered.len() - 1
+                        }
+                    };
+                    match ov.as_f64().filter(|x| x.is_finite()) {
+                        Some(x) => numbered[at].2.push((x, i)),
+                        None => numbered[at].3.push(i),
+                    }
+                }
+                for (_, _, sorted, _) in numbered.iter_mut() {
+                    sorted.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                }
+                by_number.push((key.to_string(), numbered));
+                by_number.len() - 1
+            }
+        };
+        let mut out: Vec<usize> = Vec::new();
+        for (_, reach, sorted, other) in &by_number[at].1 {
+            out.extend_from_slice(other);
+            match reach {
+                // Widened a little: rounding at the edge must not lose an object `same`
+                // would keep (the filter after this decides).
+                Some(r) => {
+                    let r = r * (1.0 + 1e-9) + 1e-9;
+                    let lo = sorted.partition_point(|(x, _)| *x < v - r);
+                    let hi = sorted.partition_point(|(x, _)| *x <= v + r);
+                    out.extend(sorted[lo..hi].iter().map(|(_, i)| *i));
+                }
+                None => out.extend(sorted.iter().map(|(_, i)| *i)),
+            }
+        }
+        out.sort_unstable();
+        Some(out)
     }
 
     /// Alg. 2 as a path search on the pre/post graph: every path of 2..=chain_limit schemas
@@ -1541,7 +1610,7 @@ impl Agent {
                     let s = self.memory.schema(*m);
                     let goes_on = success
                         || (self.config.readings.success == Success::Chains
-                            && self.came_about(s, &binding, &before, true));
+                            && self.came_about(s, &binding, &self.matcher.state(&before), true));
                     if !goes_on {
                         ok = false;
                         return Ok(());
@@ -1626,28 +1695,25 @@ impl Agent {
     /// Whether what `s` predicts came about in `after`: its effects (`by_effects`, for a
     /// schema that has any: `success: effects`, and a chain's going on under `chains`), else
     /// its postconditions.
-    fn came_about(
-        &self,
-        s: &Schema,
-        binding: &Binding,
-        after: &[Observation],
-        by_effects: bool,
-    ) -> bool {
+    fn came_about(&self, s: &Schema, binding: &Binding, after: &State, by_effects: bool) -> bool {
         if by_effects && !s.effects.is_empty() {
             self.effects_came_about(s, binding, after)
         } else {
-            holds_exactly(&s.post, after) || self.matcher.satisfied(&s.post, after, binding)
+            holds_exactly(&s.post, after.observations()) || after.satisfies(&s.post, binding)
         }
     }
 
     /// `success: effects`: what schema `s` brought about when it was learned came about again
     /// in `after`, and the objects of its preconditions that it changed or removed are gone.
-    fn effects_came_about(&self, s: &Schema, binding: &Binding, after: &[Observation]) -> bool {
-        self.matcher.satisfied(&s.effects, after, binding)
+    fn effects_came_about(&self, s: &Schema, binding: &Binding, after: &State) -> bool {
+        after.satisfies(&s.effects, binding)
             && s.pre
                 .iter()
                 .filter(|p| !p.body && !s.post.contains(p))
-                .all(|p| p.instantiate(binding).is_none_or(|o| !after.contains(&o)))
+                .all(|p| {
+                    p.instantiate(binding)
+                        .is_none_or(|o| !after.observations().contains(&o))
+                })
     }
 
     /// Count the outcome of one executed schema and, when the world did something it did not
@@ -1667,13 +1733,16 @@ impl Agent {
         // removed is gone (docs/model.md, "Success"): a bystander that differs is no failure.
         let reading = self.config.readings.success;
         let by_effects = matches!(reading, Success::Effects | Success::EffectsPost);
-        let success = self.came_about(s, binding, after, by_effects);
+        // The state after, indexed once for both questions.
+        let after_state = self.matcher.state(after);
+        let success = self.came_about(s, binding, &after_state, by_effects);
         // `effects_post`: learned from whenever the postconditions do not hold, success or not.
         let as_predicted = if reading == Success::EffectsPost {
-            self.came_about(s, binding, after, false)
+            self.came_about(s, binding, &after_state, false)
         } else {
             success
         };
+        drop(after_state);
         // The schema's focus as observed afterwards: it appeared in a schema (eq. 3).
         let mut featured: Vec<Observation> = after
             .iter()
@@ -1775,15 +1844,12 @@ impl Agent {
         }
         let confirmed: Vec<Observation> = {
             let s = self.memory.schema(id);
+            let hit = self.matcher.matched_by_any(&s.post, after, binding);
             after
                 .iter()
-                .filter(|o| {
-                    !o.body
-                        && s.post
-                            .iter()
-                            .any(|p| self.matcher.matches(p, o, &mut binding.clone()))
-                })
-                .cloned()
+                .zip(hit)
+                .filter(|(o, hit)| !o.body && *hit)
+                .map(|(o, _)| o.clone())
                 .collect()
         };
         self.memory.count_featured(&featured, &action, now);

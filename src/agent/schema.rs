@@ -389,7 +389,7 @@ impl Matcher {
     /// ([`Matcher::same`]: the tolerance of the range, and its 10^-12); `None` without a
     /// tolerance, for a property without a range (there the reach depends on the numbers) or
     /// when it is not finite.
-    fn reach(&self, sensor: &str, prop: &str) -> Option<f64> {
+    pub(crate) fn reach(&self, sensor: &str, prop: &str) -> Option<f64> {
         if self.tolerance <= 0.0 {
             return None;
         }
@@ -675,12 +675,53 @@ impl Matcher {
         }
     }
 
+    /// For each observation of `ws`, whether some pattern of `pats` matches it under `b`
+    /// (each pattern on its own, as [`Matcher::matches`] checks one). A whole-world schema
+    /// against a whole world is every pattern against every observation, n² for n objects
+    /// (issue 9); above a small size the observations each pattern admits are looked up in an
+    /// index of `ws` instead, and only those are matched.
+    pub fn matched_by_any(&self, pats: &[Pattern], ws: &[Observation], b: &Binding) -> Vec<bool> {
+        let mut hit = vec![false; ws.len()];
+        if pats.len() * ws.len() <= 4096 {
+            for (h, o) in hit.iter_mut().zip(ws) {
+                *h = pats.iter().any(|p| self.matches(p, o, &mut b.clone()));
+            }
+            return hit;
+        }
+        let index = Index::new(self, ws);
+        for p in pats {
+            // `candidates` holds every observation `p` admits, and admitting is necessary
+            // for a match.
+            for i in index.candidates(self, p, b) {
+                if !hit[i] && self.matches(p, &ws[i], &mut b.clone()) {
+                    hit[i] = true;
+                }
+            }
+        }
+        hit
+    }
+
     /// Whether the world state satisfies all the patterns (≅, section 2.2.1's "match").
     pub fn satisfied(&self, pats: &[Pattern], ws: &[Observation], b: &Binding) -> bool {
         if let Some(found) = self.quick(pats, ws, b) {
             return found;
         }
-        let a = Assignment::new(self, pats, ws, b);
+        self.assigned(Assignment::new(self, pats, ws, b), ws, b)
+    }
+
+    /// A state to be checked against many conditions (every candidate's in a step), indexed
+    /// once when it is large enough for the index to pay: [`State::satisfies`] answers as
+    /// [`Matcher::satisfied`] does.
+    pub fn state<'w>(&'w self, ws: &'w [Observation]) -> State<'w> {
+        State {
+            m: self,
+            ws,
+            index: (ws.len() >= State::INDEXED).then(|| Index::new(self, ws)),
+        }
+    }
+
+    /// The rest of [`Matcher::satisfied`], once the assignment is built.
+    fn assigned(&self, a: Assignment<'_>, ws: &[Observation], b: &Binding) -> bool {
         if a.hopeless || !a.feasible(0, &vec![false; ws.len()]) {
             return false;
         }
@@ -692,6 +733,33 @@ impl Matcher {
         let mut out = Vec::new();
         self.search(&a, 0, &mut used, &mut b, &mut out, 1);
         !out.is_empty()
+    }
+}
+
+/// A world state indexed once for many [`Matcher::satisfied`] checks (issue 9: in a noisy world
+/// of 1,000 blobs, every applicable schema's check scanned or indexed the whole state again).
+pub struct State<'w> {
+    m: &'w Matcher,
+    ws: &'w [Observation],
+    index: Option<Index<'w, Observation>>,
+}
+
+impl State<'_> {
+    /// From this many observations on the state is indexed (below, scanning is cheaper).
+    const INDEXED: usize = 64;
+
+    /// The observations of the state.
+    pub fn observations(&self) -> &[Observation] {
+        self.ws
+    }
+
+    /// Whether the state satisfies all the patterns under `b`: [`Matcher::satisfied`]'s answer.
+    pub fn satisfies(&self, pats: &[Pattern], b: &Binding) -> bool {
+        let Some(index) = &self.index else {
+            return self.m.satisfied(pats, self.ws, b);
+        };
+        let a = Assignment::with_index(self.m, pats, self.ws, Some(index), b);
+        self.m.assigned(a, self.ws, b)
     }
 }
 
@@ -718,6 +786,18 @@ impl<'a> Assignment<'a> {
     const SCAN_CLASSES: usize = 8;
 
     fn new(m: &Matcher, pats: &'a [Pattern], ws: &'a [Observation], b: &Binding) -> Self {
+        Self::with_index(m, pats, ws, None, b)
+    }
+
+    /// As [`Assignment::new`], with an index of `ws` already built (a state checked many
+    /// times), which then finds every class's candidates.
+    fn with_index(
+        m: &Matcher,
+        pats: &'a [Pattern],
+        ws: &'a [Observation],
+        built: Option<&Index<'_, Observation>>,
+        b: &Binding,
+    ) -> Self {
         let mut ids: StepMap<&Pattern, usize> = StepMap::default();
         let mut reps: Vec<&Pattern> = Vec::new();
         let class: Vec<usize> = pats
@@ -738,7 +818,23 @@ impl<'a> Assignment<'a> {
         // One class that admits nothing means there is no assignment: the classes after it
         // are not looked at (`hopeless`).
         let mut hopeless = false;
-        let cands: Vec<Vec<usize>> = if reps.len() <= Self::SCAN_CLASSES {
+        let cands: Vec<Vec<usize>> = if let Some(index) = built {
+            // The classes of the rarest sensors first (the body's position, a touch): where
+            // the state differs, one of them usually admits nothing, and then the thousand
+            // look-alike blobs of the rest are never looked up.
+            let mut order: Vec<usize> = (0..reps.len()).collect();
+            order.sort_by_key(|&i| index.of_sensor(reps[i]));
+            let mut cands = vec![Vec::new(); reps.len()];
+            for i in order {
+                let found = index.candidates(m, reps[i], b);
+                hopeless = found.is_empty();
+                cands[i] = found;
+                if hopeless {
+                    break;
+                }
+            }
+            cands
+        } else if reps.len() <= Self::SCAN_CLASSES {
             reps.iter()
                 .map(|p| {
                     if hopeless {
@@ -979,6 +1075,14 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
                 .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         }
         index
+    }
+
+    /// How many observations are of `p`'s sensor (and body or not): an upper bound on those
+    /// it admits.
+    fn of_sensor(&self, p: &Pattern) -> usize {
+        self.by_sensor
+            .get(&(p.sensor.as_str(), p.body))
+            .map_or(0, |v| v.len())
     }
 
     /// The observations `p` admits under `b`, ascending: those of the narrowest list that
