@@ -1390,6 +1390,51 @@ mod tests {
         a.cands.len()
     }
 
+    /// A state indexed once ([`Matcher::state`]) answers every condition as
+    /// [`Matcher::satisfied`] does, and [`Matcher::matched_by_any`] marks the observations a
+    /// scan of every pattern against every observation marks.
+    #[test]
+    fn a_state_indexed_once_answers_as_satisfied_and_matched_as_the_scan() {
+        // States of 64+ observations (indexed) and smaller ones, many patterns (so that
+        // `matched_by_any` looks them up) and few, with and without a tolerance and a binding.
+        let spec = BodySpec::default();
+        let matchers = [Matcher::default(), Matcher::new(&spec, 0.3)];
+        let mut r = Lcg(11);
+        let (mut held, mut not_held, mut hits) = (0, 0, 0);
+        for _ in 0..200 {
+            let ws: Vec<Observation> = (0..1 + r.below(90)).map(|_| observation(&mut r)).collect();
+            let bound = Binding(BTreeMap::from([("v".to_string(), Value::Int(1))]));
+            for m in &matchers {
+                let state = m.state(&ws);
+                for _ in 0..4 {
+                    let many = r.below(2) == 0;
+                    let n = 1 + r.below(if many { 80 } else { 4 });
+                    let pats: Vec<Pattern> = (0..n).map(|_| pattern(&mut r, &ws)).collect();
+                    for b in [Binding::default(), bound.clone()] {
+                        let want = m.satisfied(&pats, &ws, &b);
+                        assert_eq!(state.satisfies(&pats, &b), want, "{pats:?}");
+                        if want {
+                            held += 1
+                        } else {
+                            not_held += 1
+                        }
+                        let scanned: Vec<bool> = ws
+                            .iter()
+                            .map(|o| pats.iter().any(|p| m.matches(p, o, &mut b.clone())))
+                            .collect();
+                        assert_eq!(m.matched_by_any(&pats, &ws, &b), scanned);
+                        hits += scanned.iter().filter(|h| **h).count();
+                    }
+                }
+            }
+        }
+        // Both answers, and matches, were seen.
+        assert!(
+            held > 50 && not_held > 50 && hits > 1000,
+            "{held} {not_held} {hits}"
+        );
+    }
+
     /// The index of an assignment (the content lookup among it) gives every class exactly the
     /// observations `admits` gives it when all are scanned, for many patterns (more than
     /// `SCAN_CLASSES` classes), with and without a tolerance, with and without a binding.
