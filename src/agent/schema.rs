@@ -10,7 +10,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use super::step_hash::StepMap;
+use super::step_hash::{StepMap, StepSet};
 use crate::body::{ActionCall, BodySpec, Name, Observation, Props, Value};
 
 /// A schema's stable id (`s7` is `SchemaId(7)`).
@@ -689,7 +689,12 @@ impl Matcher {
             return hit;
         }
         let index = Index::new(self, ws);
+        // Equal patterns mark the same observations (a thousand look-alike cubes are one).
+        let mut seen: StepSet<&Pattern> = StepSet::default();
         for p in pats {
+            if !seen.insert(p) {
+                continue;
+            }
             // `candidates` holds every observation `p` admits, and admitting is necessary
             // for a match.
             for i in index.candidates(self, p, b) {
@@ -758,8 +763,50 @@ impl State<'_> {
         let Some(index) = &self.index else {
             return self.m.satisfied(pats, self.ws, b);
         };
+        if let Some(found) = self.quick(index, pats, b) {
+            return found;
+        }
         let a = Assignment::with_index(self.m, pats, self.ws, Some(index), b);
         self.m.assigned(a, self.ws, b)
+    }
+
+    /// [`Matcher::quick`] over the observations of each pattern's sensor only (the others
+    /// admit nothing, and the lists are in state order, so the first free one admitting a
+    /// pattern is the one `quick` would place it on): the same answers. It stops at the first
+    /// observation that will do, where an assignment lists every candidate first (a thousand
+    /// look-alike cubes).
+    fn quick(&self, index: &Index<'_, Observation>, pats: &[Pattern], b: &Binding) -> Option<bool> {
+        let fixed = pats.iter().all(|p| {
+            p.props.values().all(|t| match t {
+                Term::Val(_) => true,
+                Term::Var { var, .. } => b.0.contains_key(var),
+            })
+        });
+        let work: usize = pats.iter().map(|p| index.of_sensor(p)).sum();
+        if !fixed || work > 4096 {
+            return None;
+        }
+        let mut used = vec![false; self.ws.len()];
+        for p in pats {
+            let of_sensor = index
+                .by_sensor
+                .get(&(p.sensor.as_str(), p.body))
+                .map_or(&[][..], |v| v.as_slice());
+            let mut taken = false;
+            let free = of_sensor.iter().copied().find(|&i| {
+                if !self.m.admits(p, &self.ws[i], b) {
+                    return false;
+                }
+                taken |= used[i];
+                !used[i]
+            });
+            match free {
+                Some(i) => used[i] = true,
+                None if taken => return None,
+                None => return Some(false),
+            }
+        }
+        Some(true)
     }
 }
 
