@@ -580,22 +580,28 @@ impl Matcher {
     /// they are satisfied), or a pattern matches no observation at all (then they are not).
     /// `None` when only a full assignment can tell.
     fn quick(&self, pats: &[Pattern], ws: &[Observation], b: &Binding) -> Option<bool> {
-        let fixed = pats.iter().all(|p| {
-            p.props.values().all(|t| match t {
-                Term::Val(_) => true,
-                Term::Var { var, .. } => b.0.contains_key(var),
-            })
-        });
+        let fixed = all_bound(pats, b);
         // Large states go through the indexed assignment instead of this scan.
         if !fixed || pats.len() * ws.len() > 4096 {
             return None;
         }
+        self.place_first_free(pats, ws, b, |_| 0..ws.len())
+    }
+
+    /// [`Matcher::quick`]'s placement: each pattern on the first free observation (of those
+    /// `among` gives the pattern at that position, ascending) that admits it, else whether a
+    /// used one does (then only a full assignment can tell: `None`).
+    fn place_first_free<I: Iterator<Item = usize>>(
+        &self,
+        pats: &[Pattern],
+        ws: &[Observation],
+        b: &Binding,
+        among: impl Fn(usize) -> I,
+    ) -> Option<bool> {
         let mut used = vec![false; ws.len()];
-        for p in pats {
-            // One pass: the first free observation that admits `p`, else whether a used one
-            // does (then only a full assignment can tell).
+        for (k, p) in pats.iter().enumerate() {
             let mut taken = false;
-            let free = (0..ws.len()).find(|&i| {
+            let free = among(k).find(|&i| {
                 if !self.admits(p, &ws[i], b) {
                     return false;
                 }
@@ -741,6 +747,16 @@ impl Matcher {
     }
 }
 
+/// No pattern has a variable `b` leaves unbound: admitting is matching.
+fn all_bound(pats: &[Pattern], b: &Binding) -> bool {
+    pats.iter().all(|p| {
+        p.props.values().all(|t| match t {
+            Term::Val(_) => true,
+            Term::Var { var, .. } => b.0.contains_key(var),
+        })
+    })
+}
+
 /// A world state indexed once for many [`Matcher::satisfied`] checks (issue 9: in a noisy world
 /// of 1,000 blobs, every applicable schema's check scanned or indexed the whole state again).
 pub struct State<'w> {
@@ -776,37 +792,22 @@ impl State<'_> {
     /// observation that will do, where an assignment lists every candidate first (a thousand
     /// look-alike cubes).
     fn quick(&self, index: &Index<'_, Observation>, pats: &[Pattern], b: &Binding) -> Option<bool> {
-        let fixed = pats.iter().all(|p| {
-            p.props.values().all(|t| match t {
-                Term::Val(_) => true,
-                Term::Var { var, .. } => b.0.contains_key(var),
-            })
-        });
+        let fixed = all_bound(pats, b);
         let work: usize = pats.iter().map(|p| index.of_sensor(p)).sum();
         if !fixed || work > 4096 {
             return None;
         }
-        let mut used = vec![false; self.ws.len()];
-        for p in pats {
-            let of_sensor = index
-                .by_sensor
-                .get(&(p.sensor.as_str(), p.body))
-                .map_or(&[][..], |v| v.as_slice());
-            let mut taken = false;
-            let free = of_sensor.iter().copied().find(|&i| {
-                if !self.m.admits(p, &self.ws[i], b) {
-                    return false;
-                }
-                taken |= used[i];
-                !used[i]
-            });
-            match free {
-                Some(i) => used[i] = true,
-                None if taken => return None,
-                None => return Some(false),
-            }
-        }
-        Some(true)
+        let lists: Vec<&[usize]> = pats
+            .iter()
+            .map(|p| {
+                index
+                    .by_sensor
+                    .get(&(p.sensor.as_str(), p.body))
+                    .map_or(&[][..], |v| v.as_slice())
+            })
+            .collect();
+        self.m
+            .place_first_free(pats, self.ws, b, |k| lists[k].iter().copied())
     }
 }
 
@@ -856,12 +857,7 @@ impl<'a> Assignment<'a> {
                 })
             })
             .collect();
-        let fixed = pats.iter().all(|p| {
-            p.props.values().all(|t| match t {
-                Term::Val(_) => true,
-                Term::Var { var, .. } => b.0.contains_key(var),
-            })
-        });
+        let fixed = all_bound(pats, b);
         // One class that admits nothing means there is no assignment: the classes after it
         // are not looked at (`hopeless`).
         let mut hopeless = false;
