@@ -928,6 +928,7 @@ impl Memory {
         (s != t
             && !ts.generalised
             && !ts.pre.is_empty()
+            && self.may_link(ss, ts)
             && self.leads_to(predicted, ts)
             && self.linkable(ss, ts, None))
         .then(|| ChainStatics::of(&[ss, ts]))
@@ -936,7 +937,9 @@ impl Memory {
     /// Section 2.2's link condition on the state after a schema: `t`'s preconditions hold there
     /// and `t` would still change something.
     fn leads_to(&self, post: &[Observation], t: &Schema) -> bool {
-        self.leads_to_state(&self.matcher.state(post), t)
+        // Asked once of this state: indexing it would cost more than the check.
+        let none = Binding::default();
+        self.matcher.satisfied(&t.pre, post, &none) && !self.matcher.satisfied(&t.post, post, &none)
     }
 
     /// [`Memory::leads_to`] on a state indexed once for many schemas.

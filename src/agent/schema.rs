@@ -727,7 +727,8 @@ impl Matcher {
         State {
             m: self,
             ws,
-            index: (ws.len() >= State::INDEXED).then(|| Index::new(self, ws)),
+            index: std::cell::OnceCell::new(),
+            asked: std::cell::Cell::new(0),
         }
     }
 
@@ -762,7 +763,10 @@ fn all_bound(pats: &[Pattern], b: &Binding) -> bool {
 pub struct State<'w> {
     m: &'w Matcher,
     ws: &'w [Observation],
-    index: Option<Index<'w, Observation>>,
+    /// Built at the second question (a state asked once is cheaper to scan), and only with a
+    /// numeric tolerance.
+    index: std::cell::OnceCell<Index<'w, Observation>>,
+    asked: std::cell::Cell<u32>,
 }
 
 impl State<'_> {
@@ -776,9 +780,17 @@ impl State<'_> {
 
     /// Whether the state satisfies all the patterns under `b`: [`Matcher::satisfied`]'s answer.
     pub fn satisfies(&self, pats: &[Pattern], b: &Binding) -> bool {
-        let Some(index) = &self.index else {
+        self.asked.set(self.asked.get().saturating_add(1));
+        // Without a tolerance, equal patterns are found by content (`Exact`, the
+        // assignment's own index) and building this index for a step costs more than it
+        // saves (measured on 1,000 cubes); with one, every blob is a range search.
+        if !self.m.tolerant()
+            || self.ws.len() < State::INDEXED
+            || (self.asked.get() == 1 && self.index.get().is_none())
+        {
             return self.m.satisfied(pats, self.ws, b);
-        };
+        }
+        let index = self.index.get_or_init(|| Index::new(self.m, self.ws));
         if let Some(found) = self.quick(index, pats, b) {
             return found;
         }
