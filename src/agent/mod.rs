@@ -1742,7 +1742,6 @@ impl Agent {
         } else {
             success
         };
-        drop(after_state);
         // The schema's focus as observed afterwards: it appeared in a schema (eq. 3).
         let mut featured: Vec<Observation> = after
             .iter()

@@ -784,10 +784,7 @@ impl State<'_> {
         // Without a tolerance, equal patterns are found by content (`Exact`, the
         // assignment's own index) and building this index for a step costs more than it
         // saves (measured on 1,000 cubes); with one, every blob is a range search.
-        if !self.m.tolerant()
-            || self.ws.len() < State::INDEXED
-            || (self.asked.get() == 1 && self.index.get().is_none())
-        {
+        if !self.m.tolerant() || self.ws.len() < State::INDEXED || self.asked.get() == 1 {
             return self.m.satisfied(pats, self.ws, b);
         }
         let index = self.index.get_or_init(|| Index::new(self.m, self.ws));
