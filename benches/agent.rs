@@ -102,11 +102,40 @@ fn memory(n: usize, boot: &AgentConfig) -> Memory {
             }
         }
     }
+    let chains = chains(&mut rng, boot.bootstrap.len(), n);
     let data = json!({
         "version": 1, "time": 1000, "location_props": ["x", "y"],
-        "schemas": schemas, "chains": [], "stats": [],
+        "schemas": schemas, "chains": chains, "stats": [],
     });
     serde_json::from_value(data).expect("a valid memory")
+}
+
+/// `DPS_BENCH_CHAINS=N`: N chains that have run (so the chain store keeps them all), each of
+/// 2 to 5 learned schemas picked at random. They are mostly not paths of the graph, so the
+/// chain search seldom finds them: what they measure is what a step pays for a chain store of
+/// that size (issue 9: a step at 10^5 schemas and 10^5 chains), not scoring them.
+fn chains(rng: &mut Rng, first_learned: usize, learned: usize) -> Vec<J> {
+    let n: usize = std::env::var("DPS_BENCH_CHAINS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    if learned == 0 {
+        return Vec::new();
+    }
+    (0..n)
+        .map(|id| {
+            let len = 2 + rng.below(4) as usize;
+            let members: Vec<usize> = (0..len)
+                .map(|_| first_learned + rng.below(learned as i64) as usize)
+                .collect();
+            let activations = 1 + rng.below(4);
+            json!({
+                "id": id, "members": members, "activations": activations,
+                "successes": rng.below(activations + 1), "last_run": rng.below(1000) + 1,
+                "motor": false, "failed_at": null,
+            })
+        })
+        .collect()
 }
 
 fn world() -> common::Grid {

@@ -10,7 +10,7 @@
 
 use std::collections::BTreeMap;
 
-use super::memory::{Memory, shape_key};
+use super::memory::Memory;
 use super::schema::{ActionTemplate, Pattern, Schema, SchemaId, Term};
 use crate::body::{Name, Value};
 
@@ -62,15 +62,15 @@ pub(crate) fn generalise(mem: &mut Memory, new: SchemaId) -> Option<SchemaId> {
     if s.bootstrap || s.generalised {
         return None;
     }
-    let shape = shape_key(s, &mem.location_props);
+    let shape = mem.shape_of(new)?;
     // An existing generalisation that does not cover the new experience is widened: rebuilt
     // from all the schemas of the shape (a new schema; the narrower one stays).
-    if let Some(&g) = mem.index.general_by_shape.get(&shape)
+    if let Some(&g) = mem.index.general_by_shape.get(shape)
         && covers(mem, mem.schema(g), s)
     {
         return None;
     }
-    let members: Vec<SchemaId> = mem.index.by_shape.get(&shape)?.clone();
+    let members: Vec<SchemaId> = mem.index.by_shape.get(shape)?.clone();
     if members.len() < MIN_INSTANCES {
         return None;
     }

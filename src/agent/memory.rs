@@ -7,6 +7,7 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::hash::{Hash, Hasher};
+use std::sync::Arc;
 
 use petgraph::graph::{DiGraph, NodeIndex};
 use serde::{Deserialize, Serialize};
@@ -429,9 +430,13 @@ pub(crate) struct Index {
     /// where the order is by (step, id).
     pub(crate) chain_by_members: super::step_hash::StepMap<Vec<SchemaId>, ChainId>,
     /// Concrete non-bootstrap schemas by (action name, shape), for generalisation.
-    pub(crate) by_shape: BTreeMap<String, Vec<SchemaId>>,
+    pub(crate) by_shape: BTreeMap<Arc<str>, Vec<SchemaId>>,
     /// Generalised schemas by shape, so the same generalisation is formed once.
-    pub(crate) general_by_shape: BTreeMap<String, SchemaId>,
+    pub(crate) general_by_shape: BTreeMap<Arc<str>, SchemaId>,
+    /// Each schema's shape key ([`shape_key`]; `None` for a bootstrap schema), by id, each
+    /// distinct key held once: what a stored schema generalises under is looked up, not
+    /// written out again (deriving the generalised forms of 10^5 chains wrote one per member).
+    shape_of: Vec<Option<Arc<str>>>,
 }
 
 /// The chains the agent holds, by id. Ids are never reused: a forgotten chain found again is
@@ -721,8 +726,14 @@ impl Memory {
         let g = self
             .index
             .general_by_shape
-            .get(&shape_key(s, &self.location_props))?;
+            .get(shape_key(s, &self.location_props).as_str())?;
         super::generalise::covers(self, self.schema(*g), s).then_some(*g)
+    }
+
+    /// [`Memory::covering`] of stored schema `id`, by the shape it was filed under.
+    pub(crate) fn covering_stored(&self, id: SchemaId) -> Option<SchemaId> {
+        let g = self.index.general_by_shape.get(self.shape_of(id)?)?;
+        super::generalise::covers(self, self.schema(*g), self.schema(id)).then_some(*g)
     }
 
     /// Store a new schema and index it; returns its id.
@@ -802,13 +813,31 @@ impl Memory {
         for ft in f.post {
             self.index.post.entry(ft).or_default().push(id.0);
         }
-        if let Some(shape) = f.shape {
+        let shape = f.shape.map(|shape| {
+            let held = (self.index.by_shape.get_key_value(shape.as_str()))
+                .map(|(k, _)| k)
+                .or_else(|| {
+                    (self.index.general_by_shape.get_key_value(shape.as_str())).map(|(k, _)| k)
+                });
+            let shape: Arc<str> = held.cloned().unwrap_or_else(|| shape.into());
             if s.generalised {
-                self.index.general_by_shape.insert(shape, id);
+                self.index.general_by_shape.insert(shape.clone(), id);
             } else {
-                self.index.by_shape.entry(shape).or_default().push(id);
+                self.index
+                    .by_shape
+                    .entry(shape.clone())
+                    .or_default()
+                    .push(id);
             }
-        }
+            shape
+        });
+        debug_assert_eq!(self.index.shape_of.len(), id.0 as usize);
+        self.index.shape_of.push(shape);
+    }
+
+    /// The shape key schema `id` was filed under ([`shape_key`] of it), if it has one.
+    pub(crate) fn shape_of(&self, id: SchemaId) -> Option<&str> {
+        self.index.shape_of.get(id.0 as usize)?.as_deref()
     }
 
     /// Add the pre/post graph edges of a newly stored schema, found through the indexes: those
@@ -2106,6 +2135,7 @@ mod tests {
             (i.pre_key.clone(), i.filed_names.clone(), i.no_pre.clone()),
             (i.post.clone(), i.by_content.clone()),
             (i.by_shape.clone(), i.general_by_shape.clone()),
+            i.shape_of.clone(),
             format!("{edges:?}"),
         )
     }
@@ -2140,6 +2170,11 @@ mod tests {
             read.index.graph.edge_count()
         );
         assert!(!read.index.by_shape.is_empty() && !read.index.general_by_shape.is_empty());
+        // The shape each schema is filed under is the one its conditions give.
+        for s in read.schemas() {
+            let key = (s.generalised || !s.bootstrap).then(|| shape_key(s, &read.location_props));
+            assert_eq!(read.shape_of(s.id), key.as_deref(), "schema {}", s.id.0);
+        }
         assert_eq!(index_parts(&read), index_parts(&rebuilt));
         assert_eq!(index_parts(&read), index_parts(&added));
         // The location properties after the schemas: the shapes are worked out again.

@@ -57,7 +57,7 @@ impl Memory {
                 if s.bootstrap || s.generalised {
                     return m;
                 }
-                match self.covering(s) {
+                match self.covering_stored(m) {
                     Some(g) => {
                         changed = true;
                         g
