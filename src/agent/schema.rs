@@ -453,10 +453,9 @@ impl Matcher {
             .iter()
             .copied()
             .filter(|o| {
-                !index
-                    .candidates(self, &Pattern::of(o), &none)
-                    .into_iter()
-                    .any(|i| those[i].props.len() == o.props.len())
+                !index.any_candidate(self, &Pattern::of(o), &none, |i| {
+                    those[i].props.len() == o.props.len()
+                })
             })
             .collect()
     }
@@ -1157,6 +1156,34 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
                     .collect()
             });
         }
+        let Some((base, narrows)) = self.narrowed(m, p) else {
+            return Vec::new();
+        };
+        let admitted =
+            |i: &usize| narrows.iter().all(|n| n.holds(*i)) && m.admits(p, ws[*i].borrow(), b);
+        match base {
+            Narrow::List(l) => l.iter().copied().filter(admitted).collect(),
+            Narrow::Run { numbers, run, .. } => {
+                let mut found: Vec<usize> = numbers.sorted[run]
+                    .iter()
+                    .map(|&(_, i)| i)
+                    .chain(numbers.odd.iter().copied())
+                    .filter(admitted)
+                    .collect();
+                found.sort_unstable();
+                found
+            }
+        }
+    }
+
+    /// Where `p`'s candidates lie (with a tolerance, or a pattern not found by content): the
+    /// narrowest list or run to draw them from, and the runs each must also lie in (shortest
+    /// first); `None` when one of them is empty, so that nothing admits `p`.
+    fn narrowed<'s>(
+        &'s self,
+        m: &Matcher,
+        p: &'s Pattern,
+    ) -> Option<(Narrow<'s>, Vec<Narrow<'s>>)> {
         // Every list the candidates must lie in; they are drawn from the shortest one and
         // tested against the runs of the others before `admits` (noisy numbers, each of which
         // leaves a fifth of a world as candidates, are together all but exact).
@@ -1199,29 +1226,60 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
             let empty = here.len() == 0;
             narrows.push(here);
             if empty {
-                return Vec::new();
+                return None;
             }
         }
-        let Some((shortest, _)) = narrows.iter().enumerate().min_by_key(|(_, n)| n.len()) else {
-            return Vec::new();
-        };
+        let (shortest, _) = narrows.iter().enumerate().min_by_key(|(_, n)| n.len())?;
         let base = narrows.swap_remove(shortest);
         // Only runs test a candidate (the lists hold nothing `admits` would not refuse).
         narrows.retain(|n| matches!(n, Narrow::Run { .. }));
         narrows.sort_by_key(|n| n.len());
-        let admitted =
-            |i: &usize| narrows.iter().all(|n| n.holds(*i)) && m.admits(p, ws[*i].borrow(), b);
+        Some((base, narrows))
+    }
+
+    /// Whether some observation `p` admits under `b` is also `wanted`: [`Index::candidates`]
+    /// asked for one, not all, and from a run the nearest in value first (a noisy
+    /// re-perception of the same object is usually there), so that the answer usually costs
+    /// a test or two instead of a fifth of the world.
+    fn any_candidate(
+        &self,
+        m: &Matcher,
+        p: &Pattern,
+        b: &Binding,
+        wanted: impl Fn(usize) -> bool,
+    ) -> bool {
+        let ws = self.ws;
+        if self.exact {
+            // Found by content where `candidates` would be: the few equal ones.
+            return self.candidates(m, p, b).into_iter().any(wanted);
+        }
+        let Some((base, narrows)) = self.narrowed(m, p) else {
+            return false;
+        };
+        let admitted = |i: usize| {
+            wanted(i) && narrows.iter().all(|n| n.holds(i)) && m.admits(p, ws[i].borrow(), b)
+        };
         match base {
-            Narrow::List(l) => l.iter().copied().filter(admitted).collect(),
-            Narrow::Run { numbers, run, .. } => {
-                let mut found: Vec<usize> = numbers.sorted[run]
-                    .iter()
-                    .map(|&(_, i)| i)
-                    .chain(numbers.odd.iter().copied())
-                    .filter(admitted)
-                    .collect();
-                found.sort_unstable();
-                found
+            Narrow::List(l) => l.iter().any(|&i| admitted(i)),
+            Narrow::Run {
+                numbers, run, x, ..
+            } => {
+                let run = &numbers.sorted[run];
+                let (below, above) = run.split_at(run.partition_point(|&(y, _)| y < x));
+                // Outwards from `x`, the nearer of the next below and the next above first.
+                let (mut lo, mut hi) = (below.iter().rev().peekable(), above.iter().peekable());
+                loop {
+                    let next = match (lo.peek(), hi.peek()) {
+                        (Some(&&(a, _)), Some(&&(c, _))) if x - a <= c - x => lo.next(),
+                        (_, Some(_)) => hi.next(),
+                        (Some(_), None) => lo.next(),
+                        (None, None) => break,
+                    };
+                    if next.is_some_and(|&(_, i)| admitted(i)) {
+                        return true;
+                    }
+                }
+                numbers.odd.iter().any(|&i| admitted(i))
             }
         }
     }
