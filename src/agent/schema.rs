@@ -716,6 +716,12 @@ impl Matcher {
         if let Some(found) = self.quick(pats, ws, b) {
             return found;
         }
+        // Many noisy patterns without open variables (a whole-world postcondition): placed one
+        // by one on an index of the state, where the assignment would index it and list every
+        // pattern's candidates.
+        if self.tolerant() && pats.len() > Assignment::SCAN_CLASSES && all_bound(pats, b) {
+            return Placing::placed(self, &Index::new(self, ws), pats, b);
+        }
         self.assigned(Assignment::new(self, pats, ws, b), ws, b)
     }
 
@@ -789,6 +795,9 @@ impl State<'_> {
         let index = self.index.get_or_init(|| Index::new(self.m, self.ws));
         if let Some(found) = self.quick(index, pats, b) {
             return found;
+        }
+        if all_bound(pats, b) {
+            return Placing::placed(self.m, index, pats, b);
         }
         let a = Assignment::with_index(self.m, pats, self.ws, Some(index), b);
         self.m.assigned(a, self.ws, b)
@@ -1022,6 +1031,8 @@ struct Numbers {
     sorted: Vec<(f64, usize)>,
     odd: Vec<usize>,
     at: Vec<Option<f64>>,
+    /// The tolerance's reach for this property ([`Matcher::reach`]), asked once.
+    reach: f64,
 }
 
 /// Where a pattern's candidates are looked for: a list of positions (ascending), or the run of
@@ -1073,7 +1084,7 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
             numbers: StepMap::default(),
         };
         // Whether a sensor's property is ranged (the tolerance's reach), asked once each.
-        let mut ranged: StepMap<(&str, &str), bool> = StepMap::default();
+        let mut ranged: StepMap<(&str, &str), Option<f64>> = StepMap::default();
         for (i, o) in ws.iter().enumerate() {
             let o: &'w Observation = o.borrow();
             index
@@ -1084,10 +1095,10 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
             for (k, v) in &o.props {
                 match v.as_f64() {
                     Some(x) if !exact => {
-                        let is_ranged = *ranged
+                        let reach = *ranged
                             .entry((&o.sensor, k))
-                            .or_insert_with(|| m.reach(&o.sensor, k).is_some());
-                        if is_ranged {
+                            .or_insert_with(|| m.reach(&o.sensor, k));
+                        if let Some(reach) = reach {
                             let n =
                                 index
                                     .numbers
@@ -1096,6 +1107,7 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
                                         sorted: Vec::new(),
                                         odd: Vec::new(),
                                         at: vec![None; ws.len()],
+                                        reach,
                                     });
                             n.at[i] = Some(x);
                             if x.is_finite() {
@@ -1156,7 +1168,7 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
                     .collect()
             });
         }
-        let Some((base, narrows)) = self.narrowed(m, p) else {
+        let Some((base, narrows)) = self.narrowed(m, p, true) else {
             return Vec::new();
         };
         let admitted =
@@ -1179,10 +1191,14 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
     /// Where `p`'s candidates lie (with a tolerance, or a pattern not found by content): the
     /// narrowest list or run to draw them from, and the runs each must also lie in (shortest
     /// first); `None` when one of them is empty, so that nothing admits `p`.
+    /// With `every_run` false, only the first ranged number's run is measured (two binary
+    /// searches) as a place to draw from; the others are only tested against, which needs
+    /// no search (one candidate is wanted, not all: [`Index::first_admitted`]).
     fn narrowed<'s>(
         &'s self,
         m: &Matcher,
         p: &'s Pattern,
+        every_run: bool,
     ) -> Option<(Narrow<'s>, Vec<Narrow<'s>>)> {
         // Every list the candidates must lie in; they are drawn from the shortest one and
         // tested against the runs of the others before `admits` (noisy numbers, each of which
@@ -1192,29 +1208,40 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
                 .get(&(p.sensor.as_str(), p.body))
                 .map_or(&[][..], |v| v.as_slice()),
         )];
+        let mut measured = false;
         for (k, t) in &p.props {
             let Term::Val(v) = t else { continue };
             let here = match v.as_f64() {
                 Some(x) if !self.exact => {
                     // Only a finite number within a finite reach is looked up by value.
-                    let Some(reach) = m.reach(&p.sensor, k).filter(|_| x.is_finite()) else {
+                    if !x.is_finite() {
                         continue;
-                    };
-                    // A little more than the reach, so that rounding never leaves one out.
-                    let r = reach + reach * 1e-6 + x.abs() * 1e-12;
+                    }
                     match self.numbers.get(&(p.sensor.as_str(), k.as_str())) {
                         Some(n) => {
-                            let from = n.sorted.partition_point(|&(y, _)| y < x - r);
-                            let to = n.sorted.partition_point(|&(y, _)| y <= x + r);
+                            // A little more than the reach, so that rounding never leaves
+                            // one out.
+                            let r = n.reach + n.reach * 1e-6 + x.abs() * 1e-12;
+                            let run = if every_run || !measured {
+                                measured = true;
+                                let from = n.sorted.partition_point(|&(y, _)| y < x - r);
+                                let to = n.sorted.partition_point(|&(y, _)| y <= x + r);
+                                from..to.max(from)
+                            } else {
+                                // Not drawn from, only tested against (`holds`): its length
+                                // is taken as the whole list's, so it is never the shortest.
+                                0..n.sorted.len()
+                            };
                             Narrow::Run {
                                 numbers: n,
-                                run: from..to.max(from),
+                                run,
                                 x,
                                 r,
                             }
                         }
                         // No observation has a number there: none can admit this one.
-                        None => Narrow::List(&[]),
+                        None if m.reach(&p.sensor, k).is_some() => Narrow::List(&[]),
+                        None => continue,
                     }
                 }
                 _ => Narrow::List(
@@ -1238,9 +1265,8 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
     }
 
     /// Whether some observation `p` admits under `b` is also `wanted`: [`Index::candidates`]
-    /// asked for one, not all, and from a run the nearest in value first (a noisy
-    /// re-perception of the same object is usually there), so that the answer usually costs
-    /// a test or two instead of a fifth of the world.
+    /// asked for one, not all (see [`Index::first_admitted`]), so that the answer usually
+    /// costs a test or two instead of a fifth of the world.
     fn any_candidate(
         &self,
         m: &Matcher,
@@ -1248,19 +1274,30 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
         b: &Binding,
         wanted: impl Fn(usize) -> bool,
     ) -> bool {
+        self.first_admitted(m, p, b, wanted).is_some()
+    }
+
+    /// The first observation `p` admits under `b` for which `take` says yes, asking `take` of
+    /// each admitted one in turn: from a run of ranged numbers the nearest in value first (a
+    /// noisy re-perception of the same object is usually there), otherwise in state order.
+    fn first_admitted(
+        &self,
+        m: &Matcher,
+        p: &Pattern,
+        b: &Binding,
+        mut take: impl FnMut(usize) -> bool,
+    ) -> Option<usize> {
         let ws = self.ws;
         if self.exact {
             // Found by content where `candidates` would be: the few equal ones.
-            return self.candidates(m, p, b).into_iter().any(wanted);
+            return self.candidates(m, p, b).into_iter().find(|&i| take(i));
         }
-        let Some((base, narrows)) = self.narrowed(m, p) else {
-            return false;
-        };
-        let admitted = |i: usize| {
-            wanted(i) && narrows.iter().all(|n| n.holds(i)) && m.admits(p, ws[i].borrow(), b)
+        let (base, narrows) = self.narrowed(m, p, false)?;
+        let mut admitted = |i: usize| {
+            narrows.iter().all(|n| n.holds(i)) && m.admits(p, ws[i].borrow(), b) && take(i)
         };
         match base {
-            Narrow::List(l) => l.iter().any(|&i| admitted(i)),
+            Narrow::List(l) => l.iter().copied().find(|&i| admitted(i)),
             Narrow::Run {
                 numbers, run, x, ..
             } => {
@@ -1275,15 +1312,139 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
                         (Some(_), None) => lo.next(),
                         (None, None) => break,
                     };
-                    if next.is_some_and(|&(_, i)| admitted(i)) {
-                        return true;
+                    if let Some(&(_, i)) = next
+                        && admitted(i)
+                    {
+                        return Some(i);
                     }
                 }
-                numbers.odd.iter().any(|&i| admitted(i))
+                numbers.odd.iter().copied().find(|&i| admitted(i))
             }
         }
     }
 }
+
+/// Patterns without open variables given distinct observations of an indexed state, one
+/// pattern after another (Kuhn's augmenting paths): each first on the free observation
+/// [`Index::first_admitted`] finds nearest, and only where every observation admitting it is
+/// taken are the candidate lists of the patterns along an alternating path worked out. The
+/// answer is whether a distinct observation exists for every pattern, which is
+/// [`Assignment`]'s (the same bipartite matching, found another way); a state's whole-world
+/// postconditions among 1,000 noisy blobs then cost about a test per pattern, where the
+/// assignment lists every pattern's candidates first (each a scan of a fifth of the world).
+struct Placing<'s, 'w> {
+    m: &'s Matcher,
+    index: &'s Index<'w, Observation>,
+    pats: &'s [Pattern],
+    b: &'s Binding,
+    /// Observation → the pattern placed on it.
+    owner: Vec<Option<usize>>,
+    /// Pattern → every observation admitting it, once worked out.
+    cands: Vec<Option<Vec<usize>>>,
+}
+
+impl<'s, 'w> Placing<'s, 'w> {
+    fn placed(
+        m: &'s Matcher,
+        index: &'s Index<'w, Observation>,
+        pats: &'s [Pattern],
+        b: &'s Binding,
+    ) -> bool {
+        // More patterns of a sensor than observations of it: no distinct ones for all.
+        let mut per_sensor: StepMap<(&str, bool), usize> = StepMap::default();
+        for p in pats {
+            let n = per_sensor.entry((p.sensor.as_str(), p.body)).or_default();
+            *n += 1;
+            if *n > index.of_sensor(p) {
+                return false;
+            }
+        }
+        // The rarest sensors' patterns first, as the assignment orders its classes: where the
+        // state differs, one of them usually admits nothing.
+        let mut order: Vec<usize> = (0..pats.len()).collect();
+        order.sort_by_key(|&k| index.of_sensor(&pats[k]));
+        let mut placing = Placing {
+            m,
+            index,
+            pats,
+            b,
+            owner: vec![None; index.ws.len()],
+            cands: vec![None; pats.len()],
+        };
+        for k in order {
+            let mut admits_any = false;
+            let owner = &placing.owner;
+            let free = index.first_admitted(m, &pats[k], b, |i| {
+                admits_any = true;
+                owner[i].is_none()
+            });
+            match free {
+                Some(i) => placing.owner[i] = Some(k),
+                None if !admits_any => return false,
+                None => {
+                    if !placing.augment(k) {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Every observation admitting pattern `k`, ascending (worked out once).
+    fn cands(&mut self, k: usize) -> &[usize] {
+        let (m, index, p, b) = (self.m, self.index, &self.pats[k], self.b);
+        self.cands[k].get_or_insert_with(|| index.candidates(m, p, b))
+    }
+
+    /// Place pattern `start` by moving placed ones along an alternating path (breadth first);
+    /// false if there is none, and then no placing gives every pattern its own observation.
+    fn augment(&mut self, start: usize) -> bool {
+        #[cfg(test)]
+        AUGMENTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let mut reached: StepMap<usize, (usize, usize)> = StepMap::default();
+        let mut seen = vec![false; self.owner.len()];
+        let mut queue = std::collections::VecDeque::from([start]);
+        let mut visited: StepMap<usize, ()> = StepMap::default();
+        visited.insert(start, ());
+        while let Some(c) = queue.pop_front() {
+            let list = self.cands(c).to_vec();
+            for o in list {
+                if seen[o] {
+                    continue;
+                }
+                seen[o] = true;
+                match self.owner[o] {
+                    None => {
+                        // Flip the path: o goes to c, c's observation to the one that wanted it, …
+                        let (mut c, mut o) = (c, o);
+                        loop {
+                            self.owner[o] = Some(c);
+                            match reached.get(&c) {
+                                Some(&(via, from)) => {
+                                    o = via;
+                                    c = from;
+                                }
+                                None => return true,
+                            }
+                        }
+                    }
+                    Some(d) if !visited.contains_key(&d) => {
+                        visited.insert(d, ());
+                        reached.insert(d, (o, c));
+                        queue.push_back(d);
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        false
+    }
+}
+
+/// How many alternating paths [`Placing`] has looked for (tests: that they were exercised).
+#[cfg(test)]
+static AUGMENTED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 /// The entry named `name` of a list sorted by name with each name once. In a short list, first
 /// by address (the same interned text: the same name), then compared for equality; in a long
@@ -1542,6 +1703,92 @@ mod tests {
         assert!(
             held > 50 && not_held > 50 && hits > 1000,
             "{held} {not_held} {hits}"
+        );
+    }
+
+    /// Noisy patterns without variables placed one by one (`Placing`: the nearest free
+    /// candidate, then alternating paths) answer as the assignment's bipartite matching does,
+    /// through `Matcher::satisfied` and an indexed `State` too: crowded look-alikes (two ranged
+    /// numbers within each other's reach), patterns from perturbed observations, sometimes
+    /// more patterns of a sensor than observations of it, sometimes one that nothing admits.
+    #[test]
+    fn placing_one_by_one_answers_as_the_assignment() {
+        let range = |prop: &str| crate::body::PropRange {
+            sensor: "visual".into(),
+            prop: prop.into(),
+            min: 0.0,
+            max: 10.0,
+        };
+        let spec = BodySpec {
+            ranges: vec![range("g"), range("h")],
+            ..BodySpec::default()
+        };
+        let m = Matcher::new(&spec, 0.1);
+        let mut r = Lcg(5);
+        let blob = |r: &mut Lcg, g: f64, h: f64| {
+            let mut props: Props<Value> = Props::new();
+            props.insert("g".into(), Value::Float(g));
+            props.insert("h".into(), Value::Float(h));
+            props.insert(
+                "colour".into(),
+                Value::Sym(["red", "blue"][r.below(2) as usize].into()),
+            );
+            Observation {
+                sensor: "visual".into(),
+                body: false,
+                props,
+            }
+        };
+        let none = Binding::default();
+        let (mut yes, mut no) = (0, 0);
+        let before = AUGMENTED.load(std::sync::atomic::Ordering::Relaxed);
+        for _ in 0..300 {
+            let n = 9 + r.below(60) as usize;
+            let ws: Vec<Observation> = (0..n)
+                .map(|_| {
+                    let (g, h) = (r.below(50) as f64 / 10.0, r.below(50) as f64 / 10.0);
+                    blob(&mut r, g, h)
+                })
+                .collect();
+            let k = 9 + r.below(n as u64 - 7) as usize;
+            let pats: Vec<Pattern> = (0..k)
+                .map(|_| {
+                    let o = &ws[r.below(n as u64) as usize];
+                    let shift = |r: &mut Lcg, v: Option<&Value>| {
+                        v.and_then(Value::as_f64).unwrap_or(0.0) + (r.below(11) as f64 - 5.0) / 10.0
+                    };
+                    let (g, h) = (
+                        shift(&mut r, o.props.get("g")),
+                        shift(&mut r, o.props.get("h")),
+                    );
+                    let mut p = Pattern::of(&blob(&mut r, g, h));
+                    if r.below(400) == 0 {
+                        p.props.insert("g".into(), Term::Val(Value::Float(50.0)));
+                    }
+                    p
+                })
+                .collect();
+            let want = m.assigned(Assignment::new(&m, &pats, &ws, &none), &ws, &none);
+            assert_eq!(
+                Placing::placed(&m, &Index::new(&m, &ws), &pats, &none),
+                want,
+                "{pats:?} in {ws:?}"
+            );
+            assert_eq!(m.satisfied(&pats, &ws, &none), want);
+            let state = m.state(&ws);
+            for _ in 0..2 {
+                assert_eq!(state.satisfies(&pats, &none), want);
+            }
+            if want {
+                yes += 1;
+            } else {
+                no += 1;
+            }
+        }
+        let augmented = AUGMENTED.load(std::sync::atomic::Ordering::Relaxed) - before;
+        assert!(
+            yes > 30 && no > 30 && augmented > 30,
+            "{yes} {no} {augmented}"
         );
     }
 
