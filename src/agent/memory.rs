@@ -2149,6 +2149,42 @@ mod tests {
         }
     }
 
+    /// A memory saved without location properties, resumed with a body whose actions name the
+    /// places: its schemas are filed again under the shapes those properties give (as schemas
+    /// learned from then on are), so generalisation's keys do not count a place as a value.
+    #[test]
+    fn a_memory_without_location_properties_is_filed_again_under_the_bodys()
+    -> Result<(), serde_json::Error> {
+        use crate::body::{ActionSpec, BodySpec, ParamKind, ParamSpec};
+        let text = many_schemas(40, true, None).replace(r#"["x", "y"]"#, "[]");
+        let read: Memory = serde_json::from_str(&text)?;
+        assert!(read.location_props.is_empty());
+        let place = |name: &str| ParamSpec {
+            name: name.into(),
+            kind: ParamKind::Int { min: 0, max: 4 },
+        };
+        let spec = BodySpec {
+            actions: vec![ActionSpec {
+                name: "reach".into(),
+                params: vec![place("x"), place("y")],
+            }],
+            ..BodySpec::default()
+        };
+        let agent = crate::agent::Agent::with_memory(Default::default(), spec, read);
+        let m = agent.memory();
+        assert_eq!(m.location_props, BTreeSet::from(["x".into(), "y".into()]));
+        let mut differ = 0;
+        for s in m.schemas() {
+            let key = (s.generalised || !s.bootstrap).then(|| shape_key(s, &m.location_props));
+            assert_eq!(m.shape_of(s.id), key.as_deref(), "schema {}", s.id.0);
+            let unplaced = (s.generalised || !s.bootstrap).then(|| shape_key(s, &BTreeSet::new()));
+            differ += usize::from(key != unplaced);
+        }
+        // The places were in the keys before: filing again changed them.
+        assert!(differ > 10, "{differ}");
+        Ok(())
+    }
+
     #[test]
     fn a_large_memory_read_on_two_threads_is_indexed_as_one_schema_after_another()
     -> Result<(), serde_json::Error> {

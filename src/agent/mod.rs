@@ -337,8 +337,12 @@ impl Agent {
     /// Resume with a memory saved earlier (schemas, chains, counters, time and statistics are
     /// all in it). An empty memory is seeded with the bootstrap schemas.
     pub fn with_memory(config: AgentConfig, spec: BodySpec, mut memory: Memory) -> Agent {
+        // Schemas filed without location properties have shapes (generalisation's keys) that
+        // count a place as a value: filed again once the body says which properties are places.
+        let mut refile = false;
         if memory.location_props.is_empty() {
             memory.location_props = location_props(&spec);
+            refile = !memory.location_props.is_empty() && !memory.schemas.is_empty();
         }
         memory.param_names = spec
             .actions
@@ -353,7 +357,7 @@ impl Agent {
         let matcher = Matcher::new(&spec, config.tolerance);
         let relink = memory.readings.links != config.readings.links;
         memory.readings = config.readings;
-        if memory.matcher.agrees_with(&matcher) && !relink {
+        if memory.matcher.agrees_with(&matcher) && !relink && !refile {
             memory.matcher = matcher.clone();
         } else {
             memory.reindex(matcher.clone());
