@@ -723,17 +723,18 @@ impl Memory {
 
     /// The generalised schema of `s`'s shape, if it covers `s`.
     pub(crate) fn covering(&self, s: &Schema) -> Option<SchemaId> {
-        let g = self
-            .index
-            .general_by_shape
-            .get(shape_key(s, &self.location_props).as_str())?;
-        super::generalise::covers(self, self.schema(*g), s).then_some(*g)
+        self.covering_as(&shape_key(s, &self.location_props), s)
     }
 
     /// [`Memory::covering`] of stored schema `id`, by the shape it was filed under.
     pub(crate) fn covering_stored(&self, id: SchemaId) -> Option<SchemaId> {
-        let g = self.index.general_by_shape.get(self.shape_of(id)?)?;
-        super::generalise::covers(self, self.schema(*g), self.schema(id)).then_some(*g)
+        self.covering_as(self.shape_of(id)?, self.schema(id))
+    }
+
+    /// The generalised schema filed under `shape` (`s`'s), if it covers `s`.
+    fn covering_as(&self, shape: &str, s: &Schema) -> Option<SchemaId> {
+        let g = *self.index.general_by_shape.get(shape)?;
+        super::generalise::covers(self, self.schema(g), s).then_some(g)
     }
 
     /// Store a new schema and index it; returns its id.

@@ -453,9 +453,11 @@ impl Matcher {
             .iter()
             .copied()
             .filter(|o| {
-                !index.any_candidate(self, &Pattern::of(o), &none, |i| {
+                // One alike counterpart will do (the nearest first), not all of them.
+                (index.first_admitted(self, &Pattern::of(o), &none, |i| {
                     those[i].props.len() == o.props.len()
-                })
+                }))
+                .is_none()
             })
             .collect()
     }
@@ -963,45 +965,71 @@ impl<'a> Assignment<'a> {
     /// Give class `start` one more observation, moving others along an alternating path
     /// (breadth first); false if there is none.
     fn augment(&self, start: usize, used: &[bool], owner: &mut [Option<usize>]) -> bool {
-        let n = self.cands.len();
-        // How each class was reached: through which observation it owns, from which class.
-        let mut reached: Vec<Option<(usize, usize)>> = vec![None; n];
-        let mut seen = vec![false; owner.len()];
-        let mut queue = std::collections::VecDeque::from([start]);
-        let mut visited = vec![false; n];
-        visited[start] = true;
-        while let Some(c) = queue.pop_front() {
-            for &o in &self.cands[c] {
-                if used[o] || seen[o] {
-                    continue;
-                }
-                seen[o] = true;
-                match owner[o] {
-                    None => {
-                        // Flip the path: o goes to c, c's entry observation to its parent, …
-                        let (mut c, mut o) = (c, o);
-                        loop {
-                            owner[o] = Some(c);
-                            match reached[c] {
-                                Some((via, from)) => {
-                                    o = via;
-                                    c = from;
-                                }
-                                None => return true,
+        let mut lists = self.cands.as_slice();
+        alternating_path(start, self.cands.len(), &mut lists, |o| used[o], owner)
+    }
+}
+
+/// The candidate lists of a bipartite matching's left side (pattern classes, or patterns),
+/// by position: worked out before (`Assignment`) or when first asked for (`Placing`).
+trait CandidateLists {
+    fn list(&mut self, left: usize) -> &[usize];
+}
+
+impl CandidateLists for &[Vec<usize>] {
+    fn list(&mut self, left: usize) -> &[usize] {
+        &self[left]
+    }
+}
+
+/// Give left vertex `start` (of `lefts`) one more observation, moving the owners of others
+/// along an alternating path found breadth first; observations `blocked` are never taken.
+/// False if there is no such path. The one augmenting step of [`Assignment`]'s and
+/// [`Placing`]'s matchings.
+fn alternating_path(
+    start: usize,
+    lefts: usize,
+    lists: &mut impl CandidateLists,
+    blocked: impl Fn(usize) -> bool,
+    owner: &mut [Option<usize>],
+) -> bool {
+    // How each left vertex was reached: through which observation it owns, from which one.
+    let mut reached: Vec<Option<(usize, usize)>> = vec![None; lefts];
+    let mut seen = vec![false; owner.len()];
+    let mut queue = std::collections::VecDeque::from([start]);
+    let mut visited = vec![false; lefts];
+    visited[start] = true;
+    while let Some(c) = queue.pop_front() {
+        for &o in lists.list(c) {
+            if blocked(o) || seen[o] {
+                continue;
+            }
+            seen[o] = true;
+            match owner[o] {
+                None => {
+                    // Flip the path: o goes to c, c's entry observation to its parent, …
+                    let (mut c, mut o) = (c, o);
+                    loop {
+                        owner[o] = Some(c);
+                        match reached[c] {
+                            Some((via, from)) => {
+                                o = via;
+                                c = from;
                             }
+                            None => return true,
                         }
                     }
-                    Some(d) if !visited[d] => {
-                        visited[d] = true;
-                        reached[d] = Some((o, c));
-                        queue.push_back(d);
-                    }
-                    Some(_) => {}
                 }
+                Some(d) if !visited[d] => {
+                    visited[d] = true;
+                    reached[d] = Some((o, c));
+                    queue.push_back(d);
+                }
+                Some(_) => {}
             }
         }
-        false
     }
+    false
 }
 
 /// The observations of a state filed so that a pattern is compared (`admits`) only with those
@@ -1264,19 +1292,6 @@ impl<'w, O: std::borrow::Borrow<Observation>> Index<'w, O> {
         Some((base, narrows))
     }
 
-    /// Whether some observation `p` admits under `b` is also `wanted`: [`Index::candidates`]
-    /// asked for one, not all (see [`Index::first_admitted`]), so that the answer usually
-    /// costs a test or two instead of a fifth of the world.
-    fn any_candidate(
-        &self,
-        m: &Matcher,
-        p: &Pattern,
-        b: &Binding,
-        wanted: impl Fn(usize) -> bool,
-    ) -> bool {
-        self.first_admitted(m, p, b, wanted).is_some()
-    }
-
     /// The first observation `p` admits under `b` for which `take` says yes, asking `take` of
     /// each admitted one in turn: from a run of ranged numbers the nearest in value first (a
     /// noisy re-perception of the same object is usually there), otherwise in state order.
@@ -1337,10 +1352,16 @@ struct Placing<'s, 'w> {
     index: &'s Index<'w, Observation>,
     pats: &'s [Pattern],
     b: &'s Binding,
-    /// Observation → the pattern placed on it.
-    owner: Vec<Option<usize>>,
     /// Pattern → every observation admitting it, once worked out.
     cands: Vec<Option<Vec<usize>>>,
+}
+
+impl CandidateLists for Placing<'_, '_> {
+    /// Every observation admitting pattern `k`, ascending (worked out once).
+    fn list(&mut self, k: usize) -> &[usize] {
+        let (m, index, p, b) = (self.m, self.index, &self.pats[k], self.b);
+        self.cands[k].get_or_insert_with(|| index.candidates(m, p, b))
+    }
 }
 
 impl<'s, 'w> Placing<'s, 'w> {
@@ -1363,82 +1384,34 @@ impl<'s, 'w> Placing<'s, 'w> {
         // state differs, one of them usually admits nothing.
         let mut order: Vec<usize> = (0..pats.len()).collect();
         order.sort_by_key(|&k| index.of_sensor(&pats[k]));
-        let mut placing = Placing {
+        let mut lists = Placing {
             m,
             index,
             pats,
             b,
-            owner: vec![None; index.ws.len()],
             cands: vec![None; pats.len()],
         };
+        // Observation → the pattern placed on it.
+        let mut owner: Vec<Option<usize>> = vec![None; index.ws.len()];
         for k in order {
             let mut admits_any = false;
-            let owner = &placing.owner;
             let free = index.first_admitted(m, &pats[k], b, |i| {
                 admits_any = true;
                 owner[i].is_none()
             });
             match free {
-                Some(i) => placing.owner[i] = Some(k),
+                Some(i) => owner[i] = Some(k),
                 None if !admits_any => return false,
                 None => {
-                    if !placing.augment(k) {
+                    #[cfg(test)]
+                    AUGMENTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if !alternating_path(k, pats.len(), &mut lists, |_| false, &mut owner) {
                         return false;
                     }
                 }
             }
         }
         true
-    }
-
-    /// Every observation admitting pattern `k`, ascending (worked out once).
-    fn cands(&mut self, k: usize) -> &[usize] {
-        let (m, index, p, b) = (self.m, self.index, &self.pats[k], self.b);
-        self.cands[k].get_or_insert_with(|| index.candidates(m, p, b))
-    }
-
-    /// Place pattern `start` by moving placed ones along an alternating path (breadth first);
-    /// false if there is none, and then no placing gives every pattern its own observation.
-    fn augment(&mut self, start: usize) -> bool {
-        #[cfg(test)]
-        AUGMENTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let mut reached: StepMap<usize, (usize, usize)> = StepMap::default();
-        let mut seen = vec![false; self.owner.len()];
-        let mut queue = std::collections::VecDeque::from([start]);
-        let mut visited: StepMap<usize, ()> = StepMap::default();
-        visited.insert(start, ());
-        while let Some(c) = queue.pop_front() {
-            let list = self.cands(c).to_vec();
-            for o in list {
-                if seen[o] {
-                    continue;
-                }
-                seen[o] = true;
-                match self.owner[o] {
-                    None => {
-                        // Flip the path: o goes to c, c's observation to the one that wanted it, …
-                        let (mut c, mut o) = (c, o);
-                        loop {
-                            self.owner[o] = Some(c);
-                            match reached.get(&c) {
-                                Some(&(via, from)) => {
-                                    o = via;
-                                    c = from;
-                                }
-                                None => return true,
-                            }
-                        }
-                    }
-                    Some(d) if !visited.contains_key(&d) => {
-                        visited.insert(d, ());
-                        reached.insert(d, (o, c));
-                        queue.push_back(d);
-                    }
-                    Some(_) => {}
-                }
-            }
-        }
-        false
     }
 }
 
